@@ -43,7 +43,9 @@ results do not depend on the chunking. Units: t in s; g in any unit; y in that u
 times s.
 """
 import math
+import os
 import time
+from contextlib import nullcontext
 from functools import lru_cache
 
 import numpy as np
@@ -60,6 +62,45 @@ CELL_MIN = 8         # samples: shorter cells are left to the slow path
 MAX_REFITS = 8
 GL_SLOW = 6          # Gauss-Legendre points per part of a sample on the slow path
 GLX, GLW = np.polynomial.legendre.leggauss(GL_SLOW)
+PARALLEL_MIN = 4096  # samples: shorter requests run in one thread
+
+
+def _new_stats():
+    return {"evaluations": 0, "pieces": 0, "cells": 0, "refits": 0, "slow": 0,
+            "seconds": {"rates": 0.0, "fit": 0.0, "cells": 0.0, "slow": 0.0}}
+
+
+def _merge_stats(into, part):
+    for k, v in part.items():
+        if k == "seconds":
+            for s, x in v.items():
+                into[k][s] += x
+        else:
+            into[k] += v
+
+
+_POOL = []
+_BLAS = []
+
+
+def _pool():
+    """The one worker thread shared by all integrators, made on first use."""
+    if not _POOL:
+        from concurrent.futures import ThreadPoolExecutor
+        _POOL.append(ThreadPoolExecutor(1, thread_name_prefix="rins-chebyshev"))
+    return _POOL[0]
+
+
+def _blas_one_thread():
+    """Context holding BLAS to one thread (threadpoolctl); a no-op without it."""
+    if not _BLAS:
+        try:
+            from threadpoolctl import ThreadpoolController
+            _BLAS.append(ThreadpoolController())
+        except ImportError:          # pragma: no cover - a declared dependency
+            _BLAS.append(None)
+    c = _BLAS[0]
+    return c.limit(limits=1, user_api="blas") if c is not None else nullcontext()
 
 
 def nodes(n):
@@ -92,6 +133,28 @@ def _dcts():
 
 
 @lru_cache(maxsize=None)
+def _node_table():
+    """nodes(n) for every n = 4 i <= N_MAX, packed (i, N_MAX) for the kernels."""
+    X = np.zeros((N_MAX // 4 + 1, N_MAX))
+    for i in range(1, N_MAX // 4 + 1):
+        X[i, :4 * i] = nodes(4 * i)
+    X.setflags(write=False)
+    return X
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def node_times(lo, hi, npts, idx, offs, xs, ts):
+    """ts[offs[r] + j] = the j-th first-kind Chebyshev point [s] of piece idx[r] on
+    (lo, hi) (xs = ``_node_table()``)."""
+    for r in range(idx.shape[0]):
+        p = idx[r]
+        n = npts[p]
+        half = 0.5 * (hi[p] - lo[p])
+        for j in range(n):
+            ts[offs[r] + j] = lo[p] + half * (1.0 + xs[n // 4, j])
+
+
+@lru_cache(maxsize=None)
 def cell_matrix(M, m, dt):
     """(M, m) matrix Q: coefficients b_0 .. b_{m-1} of g on a cell of M samples of dt
     seconds (x in [-1, 1]) -> the M sample integrals. Column 0 is exactly dt."""
@@ -103,6 +166,14 @@ def cell_matrix(M, m, dt):
     Q[:, 0] = dt
     Q.setflags(write=False)
     return Q
+
+
+@lru_cache(maxsize=None)
+def cell_matrix_t(M, m, dt):
+    """``cell_matrix`` transposed, (m, M) contiguous (the layout of ``integrate_cells``)."""
+    QT = np.ascontiguousarray(cell_matrix(M, m, dt).T)
+    QT.setflags(write=False)
+    return QT
 
 
 def cell_starts(S, M):
@@ -194,13 +265,17 @@ def _series(c, n, x, out):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def slow_samples(ks, dt, edges, first, last, p_lo, p_hi, coef, npts, glx, glw, k_first, out):
+def slow_samples(ks, dt, edges, first, last, p0, p_lo, p_hi, coef, npts, glx, glw, k_first,
+                 out):
     """Samples ks (absolute indices) integrated part by part, rows k - k_first of out.
 
     The part of sample k in interval i (edges[i], edges[i+1]) is integrated by
     Gauss-Legendre quadrature of the polynomial of the piece of interval i nearest to
-    it (pieces first[i] .. last[i], sorted by their start p_lo); the parts are offsets
-    from t_{k-1}, the last one's width is dt minus the others."""
+    it: of pieces first[i] .. last[i] (global indices), those fitted here are p0 ..
+    p0 + len(p_lo) - 1 (local arrays p_lo, p_hi, coef, npts, sorted by their start
+    p_lo). The parts are offsets from t_{k-1}, the last one's width is dt minus the
+    others."""
+    P = p_lo.shape[0]
     C = out.shape[1]
     v = np.empty(C)
     nI = edges.shape[0] - 1
@@ -229,8 +304,9 @@ def slow_samples(ks, dt, edges, first, last, p_lo, p_hi, coef, npts, glx, glw, k
             w = (dt - used) if last_part else (b - a)
             if w > 0.0:
                 tm = ta + 0.5 * (a + b)
-                p = first[i]
-                while p < last[i] and p_lo[p + 1] <= tm:
+                p = max(first[i] - p0, 0)
+                pl = min(last[i] - p0, P - 1)
+                while p < pl and p_lo[p + 1] <= tm:
                     p += 1
                 L = p_hi[p] - p_lo[p]
                 base = offset(k - 1, dt, p_lo[p]) + a
@@ -245,40 +321,72 @@ def slow_samples(ks, dt, edges, first, last, p_lo, p_hi, coef, npts, glx, glw, k
             i += 1
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def scatter_cells(y, cell_k0, order, k_first, out):
-    """out[k - k_first, ch] = y[c, ch, i] for the cells c in the given order (first sample
-    cell_k0[c]; y (cells, C, M) the integrals), rows outside out skipped; a later cell
-    overwrites an earlier one where they overlap."""
+@njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
+def integrate_cells(Y, m, ks, starts, QT, tol, size, k_first, out, bad):
+    """Sample integrals of the cells of pieces r = 0 .. p-1 of one shape, written into
+    out rows k - k_first (rows outside out skipped).
+
+    Y (J m, p C): the product of the cell map and the pieces' coefficients, i.e. cell
+    j's coefficient k of channel ch of piece r at Y[j m + k, r C + ch]; ks[r]: the
+    sample before the piece; starts (J,): first sample of each cell in its piece (the
+    last cell may overlap its neighbour and then overwrites it); QT (m, Mc): the cell
+    integral matrix, transposed. A piece one of whose cells has its last two
+    coefficients above tol[r] size[r, ch] is marked bad[r] and not written.
+
+    For m = 16 the coefficients are held in registers and each sum is a fixed tree
+    over a whole cell into a scratch row, a loop that vectorises (a loop starting
+    at a cell's first row inside out, or writing out's strided columns, does not:
+    twice the time, ``tools/bench.py`` section 4)."""
     n = out.shape[0]
     C = out.shape[1]
-    M = y.shape[2]
-    for r in range(order.shape[0]):
-        c = order[r]
-        r0 = cell_k0[c] - k_first
-        i0 = max(0, -r0)
-        i1 = min(M, n - r0)
-        for ch in range(C):
-            for i in range(i0, i1):
-                out[r0 + i, ch] = y[c, ch, i]
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def repack_cells(Y, J, m, tol, size, Bt, bad):
-    """From the product Y (J m, p C) of the cell maps and p pieces' coefficients: Bt[p, j,
-    ch, :] = cell j's m coefficients (the layout of the cell-integral product), and
-    bad[p] when a cell's last two coefficients exceed tol[p] size[p, ch]."""
-    P = Bt.shape[0]
-    C = Bt.shape[2]
-    for p in range(P):
+    J = starts.shape[0]
+    Mc = QT.shape[1]
+    tmp = np.empty((C, Mc))
+    for r in range(ks.shape[0]):
         for j in range(J):
             for ch in range(C):
-                col = p * C + ch
-                for k in range(m):
-                    Bt[p, j, ch, k] = Y[j * m + k, col]
-                t = max(abs(Bt[p, j, ch, m - 2]), abs(Bt[p, j, ch, m - 1]))
-                if t > tol[p] * size[p, ch]:
-                    bad[p] = True
+                col = r * C + ch
+                t = max(abs(Y[j * m + m - 2, col]), abs(Y[j * m + m - 1, col]))
+                if t > tol[r] * size[r, ch]:
+                    bad[r] = True
+        if bad[r]:
+            continue
+        for j in range(J):
+            row0 = ks[r] + 1 + starts[j] - k_first
+            i0 = max(0, -row0)
+            i1 = min(Mc, n - row0)
+            if i1 <= i0:
+                continue
+            r0 = j * m
+            for ch in range(C):
+                col = r * C + ch
+                if m == 16:
+                    _cell16(QT, Y[r0:r0 + 16, col], tmp[ch])
+                else:
+                    for i in range(Mc):
+                        acc = 0.0
+                        for k in range(m):
+                            acc += QT[k, i] * Y[r0 + k, col]
+                        tmp[ch, i] = acc
+            for i in range(i0, i1):
+                o = out[row0 + i]
+                for ch in range(C):
+                    o[ch] = tmp[ch, i]
+
+
+@njit(cache=True, nogil=True, inline="always", error_model="numpy", fastmath={"contract"})
+def _cell16(QT, b, t):
+    """t[i] = sum_k QT[k, i] b[k] over all i, for 16 coefficients b."""
+    b0, b1, b2, b3, b4, b5, b6, b7 = b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]
+    b8, b9, b10, b11, b12, b13, b14, b15 = b[8], b[9], b[10], b[11], b[12], b[13], b[14], b[15]
+    q0, q1, q2, q3, q4, q5, q6, q7 = QT[0], QT[1], QT[2], QT[3], QT[4], QT[5], QT[6], QT[7]
+    q8, q9, q10, q11 = QT[8], QT[9], QT[10], QT[11]
+    q12, q13, q14, q15 = QT[12], QT[13], QT[14], QT[15]
+    for i in range(QT.shape[1]):
+        t[i] = ((((q0[i] * b0 + q1[i] * b1) + (q2[i] * b2 + q3[i] * b3))
+                 + ((q4[i] * b4 + q5[i] * b5) + (q6[i] * b6 + q7[i] * b7)))
+                + (((q8[i] * b8 + q9[i] * b9) + (q10[i] * b10 + q11[i] * b11))
+                   + ((q12[i] * b12 + q13[i] * b13) + (q14[i] * b14 + q15[i] * b15))))
 
 
 @njit(cache=True, nogil=True, error_model="numpy", fastmath={"reassoc", "contract"})
@@ -333,14 +441,19 @@ class PiecewiseChebyshev:
     are refused); dt [s]: the sample interval; omega: the fastest angular frequency
     [rad/s] in g (it sizes pieces, cells and fits; the tail tests decide); groups:
     channel index ranges whose common size scales their tail test (e.g. ((0, 3),
-    (3, 6)) for a rate and a specific force); piece_max [s]: longest piece.
+    (3, 6)) for a rate and a specific force); piece_max [s]: longest piece; workers:
+    threads (1 or 2, capped at the cores) over which a request is shared, so rates
+    must be safe to call from two threads at once (the numba kernels are: pure,
+    nogil). Results do not depend on workers or on the chunking beyond rounding
+    (~1e-17 relative: BLAS sums in an order set by the matrix shapes).
     ``stats`` counts evaluations of g, pieces, cells, refits and slow-path samples, and
-    the wall time of each stage (``stats["seconds"]``: rates = evaluating g, fit = the
-    rest of the fits and planning, cells, slow), which ``tools/bench.py`` prints.
+    the time of each stage summed over the threads (``stats["seconds"]``: rates =
+    evaluating g, fit = the rest of the fits and planning, cells, slow), which
+    ``tools/bench.py`` prints.
     """
 
     def __init__(self, rates, breakpoints, t_lo, t_hi, dt, omega, channels, groups,
-                 piece_max=None, tol=TOL, m_cell=M_CELL, cell=None):
+                 piece_max=None, tol=TOL, m_cell=M_CELL, cell=None, workers=2):
         self.rates = rates
         self.dt = float(dt)
         self.C = int(channels)
@@ -360,8 +473,9 @@ class PiecewiseChebyshev:
         grid_span(self.edges, self.dt, K)
         self.K = K
         self.S_min = max(2 * self.m, 8)           # fewer whole samples: a short interval
-        self.stats = {"evaluations": 0, "pieces": 0, "cells": 0, "refits": 0, "slow": 0,
-                      "seconds": {"rates": 0.0, "fit": 0.0, "cells": 0.0, "slow": 0.0}}
+        self.workers = max(1, min(int(workers), os.cpu_count() or 1))
+        self.stats = _new_stats()
+        self._plan()
 
     # ---------------------------------------------------------------- planning
     def _tol(self, lo, hi):
@@ -374,148 +488,163 @@ class PiecewiseChebyshev:
         n = np.ceil((12.0 + 3.7 * self.omega * np.asarray(L)) / 4.0) * 4.0
         return np.clip(n, N_MIN, N_MAX).astype(np.int64)
 
-    def plan(self, k0, k1):
-        """Pieces needed for samples k0 .. k1, in time order: arrays iv (interval), ks (the
-        piece holds samples ks+1 .. ks+S; S = 0 for the one piece of a short interval),
-        S, lo, hi (fit domain [s]); and i0, i1, the intervals touched."""
-        e, dt, Mc = self.edges, self.dt, self.M
-        i0 = max(int(np.searchsorted(e, (k0 - 1) * dt, side="right")) - 2, 0)
-        i1 = min(int(np.searchsorted(e, k1 * dt, side="left")) + 1, e.shape[0] - 1)
-        i = np.arange(i0, i1)
-        Ka, Kb = self.K[i0:i1, 0], self.K[i0:i1, 1]
+    def _plan(self):
+        """The pieces of the whole span, in time order (made once: a request only
+        selects a slice of them, so they cannot depend on the requests).
+
+        Per piece: iv (its interval), ks, S (it holds samples ks+1 .. ks+S; S = 0 for the
+        one piece of a short interval), lo, hi (fit domain [s]), n0 (points of its first
+        fit), tol, Mc (cell length, samples) and reach (first and last sample whose
+        integral may use it: its own and the breakpoint samples beside them). Per
+        interval: first, last (its pieces). And the slow samples: every sample that
+        holds a breakpoint or lies in a short interval."""
+        e, dt, M = self.edges, self.dt, self.M
+        nI = e.shape[0] - 1
+        Ka, Kb = self.K[:, 0], self.K[:, 1]
         short = (Kb - Ka) < self.S_min
-        nc = np.maximum(1, -(-(Kb - Ka) // Mc))
+        nc = np.maximum(1, -(-(Kb - Ka) // M))
         q = -(-nc // self.cells_max)
-        span = -(-nc // q) * Mc                              # samples per piece
-        # only the pieces holding samples k0 .. k1 (or the breakpoint samples beside them)
-        j_lo = np.clip((k0 - 1 - Ka) // span, 0, q - 1)
-        j_hi = np.clip((k1 - Ka) // span, 0, q - 1)
-        j_lo[short] = 0
-        j_hi[short] = 0
-        cnt = j_hi - j_lo + 1
-        iv = np.repeat(i, cnt)
-        j = np.repeat(j_lo, cnt) + (np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt))
-        r = iv - i0
-        ks = Ka[r] + j * span[r]
-        S = np.minimum(Kb[r], ks + span[r]) - ks
+        q[short] = 1
+        span = -(-nc // q) * M                              # samples per piece
+        iv = np.repeat(np.arange(nI), q)
+        first = np.cumsum(q) - q
+        j = np.arange(iv.shape[0]) - first[iv]
+        ks = Ka[iv] + j * span[iv]
+        S = np.minimum(Kb[iv], ks + span[iv]) - ks
         lo, hi = ks * dt, (ks + S) * dt
-        sh = short[r]
+        sh = short[iv]
         S[sh] = 0
         lo[sh], hi[sh] = e[iv[sh]], e[iv[sh] + 1]
-        return {"iv": iv, "ks": ks, "S": S, "lo": lo, "hi": hi, "i0": i0, "i1": i1,
-                "short": short}
+        # cells of at most M samples, as equal as whole samples allow (a piece's last
+        # cell overlaps its neighbour by less than one sample per cell: little work redone)
+        S1 = np.maximum(S, 1)
+        self.pieces = {"iv": iv, "ks": ks, "S": S, "lo": lo, "hi": hi,
+                       "n0": self._npts(hi - lo), "tol": self._tol(lo, hi),
+                       "Mc": -(-S1 // -(-S1 // M)),
+                       "reach_lo": np.where(sh, Ka[iv], ks),
+                       "reach_hi": np.where(sh, Kb[iv] + 1, ks + S + 1)}
+        self.first, self.last = first, first + q - 1
+        ns = np.where(short, Kb - Ka + 2, 0)
+        sr = np.repeat(Ka, ns) + (np.arange(ns.sum()) - np.repeat(np.cumsum(ns) - ns, ns))
+        self.slow_all = np.unique(np.concatenate([Ka, Kb + 1, sr]))
+
+    def select(self, k0, k1):
+        """(p0, p1): the pieces p0 .. p1 - 1 that samples k0 .. k1 need."""
+        pc = self.pieces
+        return (int(np.searchsorted(pc["reach_hi"], k0, side="left")),
+                int(np.searchsorted(pc["reach_lo"], k1, side="right")))
 
     # --------------------------------------------------------------------- fits
-    def _fit(self, lo, hi):
-        """Chebyshev fits on (lo, hi): coef (P, N_MAX, C), npts (P,), size (P, C)."""
+    def _fit(self, lo, hi, npts, tol, stats):
+        """Chebyshev fits on (lo, hi), starting with npts points (updated in place on
+        refits): coef (P, N_MAX, C) (rows < npts[p] set), size (P, C)."""
         P, C = lo.shape[0], self.C
-        npts = self._npts(hi - lo)
-        coef = np.zeros((P, N_MAX, C))
+        coef = np.empty((P, N_MAX, C))
         size = np.zeros((P, C))
         ok = np.zeros(P, dtype=np.bool_)
-        tol = self._tol(lo, hi)
         grp = np.array(self.groups, dtype=np.int64).reshape(-1, 2)
         todo = np.arange(P)
         for _ in range(MAX_REFITS):
             n = npts[todo]
-            offs = np.concatenate([[0], np.cumsum(n)]).astype(np.int64)
+            offs = np.zeros(todo.shape[0] + 1, dtype=np.int64)
+            np.cumsum(n, out=offs[1:])
             # every node of every piece to fit, in one call of g
-            j = np.arange(offs[-1]) - np.repeat(offs[:-1], n)
-            nn = np.repeat(n, n)
-            x = np.cos(np.pi * (j + 0.5) / nn)
-            L = (hi - lo)[todo]
-            ts = np.repeat(lo[todo], n) + np.repeat(0.5 * L, n) * (1.0 + x)
+            ts = np.empty(offs[-1])
+            node_times(lo, hi, npts, todo, offs, _node_table(), ts)
             vals = np.empty((ts.shape[0], C))
             t0 = time.perf_counter()
             self.rates(ts, vals)
-            self.stats["seconds"]["rates"] += time.perf_counter() - t0
-            self.stats["evaluations"] += ts.shape[0]
+            stats["seconds"]["rates"] += time.perf_counter() - t0
+            stats["evaluations"] += ts.shape[0]
             fit_pieces(vals, offs, todo, npts, tol, grp, _dcts(), coef, size, ok)
             todo = todo[~ok[todo]]
             if todo.shape[0] == 0:
                 break
             npts[todo] = np.minimum(N_MAX, 4 * np.ceil(1.25 * npts[todo] / 4)).astype(np.int64)
-            self.stats["refits"] += todo.shape[0]
-        self.stats["pieces"] += P
-        return coef, npts, size
+            stats["refits"] += todo.shape[0]
+        stats["pieces"] += P
+        return coef, size
 
     # ---------------------------------------------------------------- integrals
     def integrals(self, k_first, out):
-        """Fill out (n, C) with the integrals over samples k_first .. k_first + n - 1."""
+        """Fill out (n, C) with the integrals over samples k_first .. k_first + n - 1.
+
+        With ``workers`` = 2 a long request is cut in two halves computed at once in
+        two threads (every kernel releases the GIL; BLAS is held to one thread
+        meanwhile, since its own threads would compete for the same cores)."""
         n = out.shape[0]
         if n == 0:
             return
         k0, k1 = int(k_first), int(k_first) + n - 1
-        dt, C, m = self.dt, self.C, self.m
-        if (k0 - 1) * dt < self.edges[0] - 1e-9 or k1 * dt > self.edges[-1] + 1e-9:
+        if (k0 - 1) * self.dt < self.edges[0] - 1e-9 or k1 * self.dt > self.edges[-1] + 1e-9:
             raise ValueError(f"samples {k0}..{k1} leave the span "
                              f"[{self.edges[0]}, {self.edges[-1]}] s")
-        sec = self.stats["seconds"]
+        pool = _pool() if self.workers > 1 and n >= PARALLEL_MIN else None
+        with _blas_one_thread():
+            if pool is None:
+                self._integrals(k0, out, self.stats)
+                return
+            h = n // 2
+            part = _new_stats()
+            f = pool.submit(self._integrals, k0 + h, out[h:], part)
+            self._integrals(k0, out[:h], self.stats)
+            f.result()
+        _merge_stats(self.stats, part)
+
+    def _integrals(self, k0, out, stats):
+        n = out.shape[0]
+        k1 = k0 + n - 1
+        dt, m = self.dt, self.m
+        sec = stats["seconds"]
         t0 = time.perf_counter()
         r0 = sec["rates"]
-        pl = self.plan(k0, k1)
-        coef, npts, size = self._fit(pl["lo"], pl["hi"])
+        p0, p1 = self.select(k0, k1)
+        pc = {k: v[p0:p1] for k, v in self.pieces.items()}
+        npts = pc["n0"].copy()
+        coef, size = self._fit(pc["lo"], pc["hi"], npts, pc["tol"], stats)
         t1 = time.perf_counter()
         sec["fit"] += (t1 - t0) - (sec["rates"] - r0)
-        tol = self._tol(pl["lo"], pl["hi"])
         slow = []
-        # whole-sample pieces: cells by shape (N, S, cell length); a piece with a cell
-        # that fails the tail test is redone with cells half as long
-        cells = {}                                   # cell length -> [(Bt, first samples)]
-        todo = np.nonzero(pl["S"] > 0)[0]
-        Mc = np.minimum(self.M, pl["S"])
+        # whole-sample pieces, by shape (N, S, cell length): one product takes their
+        # coefficients to those of their cells; a piece with a cell that fails the tail
+        # test is redone with cells half as long
+        ks, Sp, tol = pc["ks"], pc["S"], pc["tol"]
+        todo = np.nonzero(Sp > 0)[0]
+        Mc = pc["Mc"].copy()
         while todo.shape[0]:
-            keys = (npts[todo] << 42) + (pl["S"][todo] << 21) + Mc[todo]
+            keys = (npts[todo] << 42) + (Sp[todo] << 21) + Mc[todo]
             redo = []
             for key in np.unique(keys):
                 sel = todo[keys == key]
-                nn, S, mc = int(npts[sel[0]]), int(pl["S"][sel[0]]), int(Mc[sel[0]])
+                nn, S, mc = int(npts[sel[0]]), int(Sp[sel[0]]), int(Mc[sel[0]])
                 E = cell_maps(nn, S, mc, m)                                   # (J m, n)
-                J = E.shape[0] // m
                 X = np.ascontiguousarray(coef[sel, :nn, :].transpose(1, 0, 2)).reshape(nn, -1)
-                Y = E @ X                                              # (J m, p C): (J, m, p, C)
-                Bt = np.empty((sel.shape[0], J, C, m))
+                Y = E @ X                                                      # (J m, p C)
                 bad = np.zeros(sel.shape[0], dtype=np.bool_)
-                repack_cells(Y, J, m, tol[sel], size[sel], Bt, bad)
+                st = cell_starts(S, mc)
+                integrate_cells(Y, m, ks[sel], st, cell_matrix_t(mc, m, dt), tol[sel],
+                                size[sel], k0, out, bad)
+                stats["cells"] += st.shape[0] * int((~bad).sum())
                 if bad.any():
                     if mc // 2 >= CELL_MIN:
                         redo.append(sel[bad])
                     else:                            # no cells: the slow path
                         for p in sel[bad]:
-                            slow.append(np.arange(pl["ks"][p] + 1, pl["ks"][p] + 1 + S))
-                    sel, Bt = sel[~bad], Bt[~bad]
-                starts = pl["ks"][sel][:, None] + cell_starts(S, mc)[None, :] + 1
-                cells.setdefault(mc, []).append((Bt.reshape(-1, m), starts.ravel()))
+                            slow.append(np.arange(ks[p] + 1, ks[p] + 1 + S))
             todo = np.concatenate(redo) if redo else np.zeros(0, dtype=np.int64)
             Mc[todo] //= 2
-            self.stats["refits"] += todo.shape[0]
-        for mc, parts in cells.items():
-            Bt = np.concatenate([b for b, _ in parts]) if len(parts) > 1 else parts[0][0]
-            k0s = np.concatenate([s for _, s in parts]) if len(parts) > 1 else parts[0][1]
-            y = (Bt @ cell_matrix(mc, m, dt).T).reshape(-1, C, mc)          # (cells, C, mc)
-            order = np.argsort(k0s, kind="stable")   # a piece's overlapping last cell wins
-            scatter_cells(y, k0s, order, k0, out)
-            self.stats["cells"] += k0s.shape[0]
+            stats["refits"] += todo.shape[0]
         t2 = time.perf_counter()
         sec["cells"] += t2 - t1
         # the samples that hold a breakpoint (or lie in a short interval)
-        i0, i1 = pl["i0"], pl["i1"]
-        Ka, Kb = self.K[i0:i1, 0], self.K[i0:i1, 1]
-        slow.append(Ka)
-        slow.append(Kb + 1)
-        for r in np.nonzero(pl["short"])[0]:
-            slow.append(np.arange(Ka[r], Kb[r] + 2))
-        ks = np.unique(np.concatenate(slow))
-        ks = ks[(ks >= k0) & (ks <= k1)]
-        if ks.shape[0]:
-            # first and last piece of each interval (the plan lists pieces in time order)
-            nI = self.edges.shape[0] - 1
-            f0 = np.zeros(nI, dtype=np.int64)
-            f1 = np.zeros(nI, dtype=np.int64)
-            ivs, first, count = np.unique(pl["iv"], return_index=True, return_counts=True)
-            f0[ivs] = first
-            f1[ivs] = first + count - 1
-            slow_samples(ks, dt, self.edges, f0, f1, pl["lo"], pl["hi"], coef, npts,
-                         GLX, GLW, k0, out)
-            self.stats["slow"] += ks.shape[0]
+        sa = self.slow_all
+        ksl = sa[np.searchsorted(sa, k0, side="left"):np.searchsorted(sa, k1, side="right")]
+        if slow:
+            slow.append(ksl)
+            ksl = np.unique(np.concatenate(slow))
+            ksl = ksl[(ksl >= k0) & (ksl <= k1)]
+        if ksl.shape[0]:
+            slow_samples(ksl, dt, self.edges, self.first, self.last, p0, pc["lo"], pc["hi"],
+                         coef, npts, GLX, GLW, k0, out)
+            stats["slow"] += ksl.shape[0]
         sec["slow"] += time.perf_counter() - t2

@@ -21,6 +21,8 @@ attitude the navigation computer measures (its encoders). Three classes:
   over every sample, cut at the breakpoints: slow, simple, and the independent check
   of ``ChebyshevTruth`` in the tests.
 """
+import math
+
 import numpy as np
 from numba import njit
 
@@ -181,22 +183,12 @@ class ChebyshevTruth(QuadratureTruth):
         omega = max(omega, _table_frequency(mech))
         self.integrator = PiecewiseChebyshev(self._point_rates, self.bps, t_lo, t_hi, self.dt,
                                              omega, C, ((0, 3), (3, 6), (6, 9))[:C // 3])
-        self._last = None
+        self._block = None
         self._y = None
 
     def _point_rates(self, ts, out):
-        """omega_is^s, f^s (and the lever-arm term) at the times ts into out, the work
-        split between two threads (the kernels release the GIL)."""
-        n = ts.shape[0]
-        if n < 512 or _pool() is None:
-            self._rates_part(ts, out)
-            return
-        h = n // 2
-        f = _pool().submit(self._rates_part, ts[h:], out[h:])
-        self._rates_part(ts[:h], out[:h])
-        f.result()
-
-    def _rates_part(self, ts, out):
+        """omega_is^s, f^s (and the lever-arm term) at the times ts into out (the
+        integrator may call it from two threads at once: it keeps no state)."""
         from .motion_imu import motion_rates
         from .turntable import table_rates
         body = np.empty((ts.shape[0], 6))
@@ -207,40 +199,34 @@ class ChebyshevTruth(QuadratureTruth):
             body[:, 3:] = self.f_b
         table_rates(ts, body, self._prof, self._meta, self._axes, out)
 
-    def _buffer(self, n):
-        # reused between chunks: a fresh array per chunk costs its page faults
-        if self._y is None or self._y.shape[0] < n:
-            self._y = np.empty((n, self.integrator.C))
-        return self._y[:n]
+    def _samples(self, k_first, n):
+        """Integrals (n, C) of samples k_first .. k_first + n - 1, from the block read
+        ahead: the integrator's cost per request is partly fixed (the pieces cut by the
+        request's ends are fitted twice, its Python glue), so it is asked for BLOCK
+        samples at a time whatever the caller's chunk (``tools/bench.py`` section 4)."""
+        blk = self._block
+        if blk is None or not (blk[0] <= k_first and k_first + n <= blk[0] + blk[1]):
+            # the last sample the integrator accepts (its span's end, to 1e-9 s)
+            I = self.integrator
+            k_end = max(int(math.floor((I.edges[-1] + 1e-9) / I.dt)), k_first + n - 1)
+            m = min(max(n, BLOCK), k_end - k_first + 1)
+            if self._y is None or self._y.shape[0] < m:
+                self._y = np.empty((m, self.integrator.C))   # reused: page faults once
+            self.integrator.integrals(k_first, self._y[:m])
+            blk = self._block = (k_first, m)
+        i = k_first - blk[0]
+        return self._y[i:i + n]
 
     def increments(self, k_first, dtheta, dv):
-        n = dtheta.shape[0]
-        y = self._buffer(n)
-        self.integrator.integrals(k_first, y)
-        split_columns(y, dtheta, dv)
-        self._last = (k_first, n, y[:, 6:9].copy() if self._lever else None)
+        split_columns(self._samples(k_first, dtheta.shape[0]), dtheta, dv)
 
     def lever_arm_increments(self, k_first, n):
         if not self._lever:
             return None
-        if self._last is not None and self._last[:2] == (k_first, n):
-            return self._last[2]
-        y = np.empty((n, self.integrator.C))
-        self.integrator.integrals(k_first, y)
-        return y[:, 6:9]
+        return self._samples(k_first, n)[:, 6:9].copy()
 
 
-_POOL = []
-
-
-def _pool():
-    """A two-thread pool for the point-rate kernels, made on first use (None on a
-    one-core machine)."""
-    if not _POOL:
-        import os
-        from concurrent.futures import ThreadPoolExecutor
-        _POOL.append(ThreadPoolExecutor(1) if (os.cpu_count() or 1) > 1 else None)
-    return _POOL[0]
+BLOCK = 1 << 18         # samples the general generator computes per request
 
 
 @njit(cache=True, nogil=True)

@@ -176,7 +176,7 @@ def _generate(make, n, chunk=65536):
     chunks, best of two (the second with warm numba and matrix caches)."""
     th, dv = np.empty((chunk, 3)), np.empty((chunk, 3))
     make().increments(0, th[:2], dv[:2])                       # compile / warm
-    best = np.inf
+    best, last = np.inf, None
     for _ in range(2):
         truth = make()
         t0 = time.perf_counter()
@@ -185,8 +185,10 @@ def _generate(make, n, chunk=65536):
             c = min(chunk, n + 1 - k)
             truth.increments(k, th[:c], dv[:c])
             k += c
-        best = min(best, time.perf_counter() - t0)
-    return best
+        t = time.perf_counter() - t0
+        if t < best:
+            best, last = t, truth
+    return best, last
 
 
 def section_generation():
@@ -212,7 +214,7 @@ def section_generation():
         truth, earth = build_truth(sc)
         n = sc.n_steps
         make = (lambda: build_truth(sc)[0]) if alt is None else (lambda: alt(truth, sc))
-        t_gen = _generate(make, n)
+        t_gen, fastest = _generate(make, n)
         th, dv = np.empty((n + 1, 3)), np.empty((n + 1, 3))
         truth.increments(0, th, dv)
         st0 = truth.states(np.zeros(1))
@@ -233,13 +235,15 @@ def section_generation():
                               nav.samples, fam, int(nav.midpoint))
             best = min(best, time.perf_counter() - t0)
         print(f"   {label:<44}{n / t_gen:>12.3g}{n / best:>15.3g}{t_gen / best:>15.2f}")
-        if alt is None and hasattr(truth, "integrator"):
-            # where the generator's time goes: its stage clocks over _generate's two passes
-            truth.integrator.stats["seconds"] = dict.fromkeys(truth.integrator.stats["seconds"], 0.0)
-            _generate(lambda: truth, n)
-            sec = truth.integrator.stats["seconds"]
-            parts = ", ".join(f"{k} {v / n * 5e8:.0f}" for k, v in sec.items())
-            print(f"     stages, ns/sample: {parts}; mechanization {best / n * 1e9:.0f}")
+        if alt is None and hasattr(fastest, "integrator"):
+            # where the generator's time goes: the stage clocks of the fastest pass,
+            # summed over the generator's threads (so they may add up to more than
+            # the wall time)
+            st = fastest.integrator.stats
+            parts = ", ".join(f"{k} {v / n * 1e9:.0f}" for k, v in st["seconds"].items())
+            print(f"     stages, ns/sample, both threads: {parts}; mechanization "
+                  f"{best / n * 1e9:.0f}; {st['evaluations'] / n * 100:.2f} evaluations of "
+                  f"the rates per second of motion")
     print("   (target for the moving-vehicle issue: gen/mech time <= 1)")
 
 
