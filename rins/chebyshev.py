@@ -265,9 +265,9 @@ def _series(c, n, x, out):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def slow_samples(ks, dt, edges, first, last, p0, p_lo, p_hi, coef, npts, glx, glw, k_first,
+def slow_samples(ks, dt, edges, first, last, p0, p_lo, p_hi, coef, npts, glx, glw, k_base,
                  out):
-    """Samples ks (absolute indices) integrated part by part, rows k - k_first of out.
+    """Samples ks (absolute indices) integrated part by part, into out[:, k - k_base].
 
     The part of sample k in interval i (edges[i], edges[i+1]) is integrated by
     Gauss-Legendre quadrature of the polynomial of the piece of interval i nearest to
@@ -276,14 +276,14 @@ def slow_samples(ks, dt, edges, first, last, p0, p_lo, p_hi, coef, npts, glx, gl
     p_lo). The parts are offsets from t_{k-1}, the last one's width is dt minus the
     others."""
     P = p_lo.shape[0]
-    C = out.shape[1]
+    C = out.shape[0]
     v = np.empty(C)
     nI = edges.shape[0] - 1
     for r in range(ks.shape[0]):
         k = ks[r]
-        row = k - k_first
+        row = k - k_base
         for ch in range(C):
-            out[row, ch] = 0.0
+            out[ch, row] = 0.0
         ta = (k - 1) * dt
         lo = 0
         hi = nI
@@ -314,7 +314,7 @@ def slow_samples(ks, dt, edges, first, last, p0, p_lo, p_hi, coef, npts, glx, gl
                     x = 2.0 * (base + 0.5 * w * (1.0 + glx[q])) / L - 1.0
                     _series(coef[p], npts[p], x, v)
                     for ch in range(C):
-                        out[row, ch] += 0.5 * w * glw[q] * v[ch]
+                        out[ch, row] += 0.5 * w * glw[q] * v[ch]
                 used += w
             if last_part:
                 break
@@ -322,9 +322,9 @@ def slow_samples(ks, dt, edges, first, last, p0, p_lo, p_hi, coef, npts, glx, gl
 
 
 @njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
-def integrate_cells(Y, m, ks, starts, QT, tol, size, k_first, out, bad):
-    """Sample integrals of the cells of pieces r = 0 .. p-1 of one shape, written into
-    out rows k - k_first (rows outside out skipped).
+def integrate_cells(Y, m, ks, starts, QT, tol, size, k_lo, k_hi, k_base, out, bad):
+    """Sample integrals of the cells of pieces r = 0 .. p-1 of one shape: sample k
+    into out[:, k - k_base] (channel-major), for k_lo <= k <= k_hi only.
 
     Y (J m, p C): the product of the cell map and the pieces' coefficients, i.e. cell
     j's coefficient k of channel ch of piece r at Y[j m + k, r C + ch]; ks[r]: the
@@ -334,14 +334,13 @@ def integrate_cells(Y, m, ks, starts, QT, tol, size, k_first, out, bad):
     coefficients above tol[r] size[r, ch] is marked bad[r] and not written.
 
     For m = 16 the coefficients are held in registers and each sum is a fixed tree
-    over a whole cell into a scratch row, a loop that vectorises (a loop starting
-    at a cell's first row inside out, or writing out's strided columns, does not:
-    twice the time, ``tools/bench.py`` section 4)."""
-    n = out.shape[0]
-    C = out.shape[1]
+    over a whole cell, written to a contiguous row: a loop that vectorises (with the
+    sample-major layout of before, or a loop starting inside a cell, it did not: 1.5
+    to 2 times the time, ``tools/bench.py`` section 4)."""
+    C = out.shape[0]
     J = starts.shape[0]
     Mc = QT.shape[1]
-    tmp = np.empty((C, Mc))
+    tmp = np.empty(Mc)
     for r in range(ks.shape[0]):
         for j in range(J):
             for ch in range(C):
@@ -352,26 +351,47 @@ def integrate_cells(Y, m, ks, starts, QT, tol, size, k_first, out, bad):
         if bad[r]:
             continue
         for j in range(J):
-            row0 = ks[r] + 1 + starts[j] - k_first
-            i0 = max(0, -row0)
-            i1 = min(Mc, n - row0)
+            k0 = ks[r] + 1 + starts[j]               # the cell's first sample
+            i0 = max(0, k_lo - k0)
+            i1 = min(Mc, k_hi + 1 - k0)
             if i1 <= i0:
                 continue
+            whole = i0 == 0 and i1 == Mc
             r0 = j * m
             for ch in range(C):
                 col = r * C + ch
+                t = out[ch, k0 - k_base:k0 - k_base + Mc] if whole else tmp
                 if m == 16:
-                    _cell16(QT, Y[r0:r0 + 16, col], tmp[ch])
+                    # the last four coefficients are left out where their sum (a bound
+                    # on what they add to any sample's integral, in units of dt) is
+                    # within the tolerance: most cells on the ship case
+                    b = Y[r0:r0 + 16, col]
+                    if abs(b[12]) + abs(b[13]) + abs(b[14]) + abs(b[15]) <= tol[r] * size[r, ch]:
+                        _cell12(QT, b, t)
+                    else:
+                        _cell16(QT, b, t)
                 else:
                     for i in range(Mc):
                         acc = 0.0
                         for k in range(m):
                             acc += QT[k, i] * Y[r0 + k, col]
-                        tmp[ch, i] = acc
-            for i in range(i0, i1):
-                o = out[row0 + i]
-                for ch in range(C):
-                    o[ch] = tmp[ch, i]
+                        t[i] = acc
+                if not whole:
+                    for i in range(i0, i1):
+                        out[ch, k0 - k_base + i] = tmp[i]
+
+
+@njit(cache=True, nogil=True, inline="always", error_model="numpy", fastmath={"contract"})
+def _cell12(QT, b, t):
+    """t[i] = sum_k QT[k, i] b[k] over all i, for the first 12 coefficients b."""
+    b0, b1, b2, b3, b4, b5, b6, b7 = b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]
+    b8, b9, b10, b11 = b[8], b[9], b[10], b[11]
+    q0, q1, q2, q3, q4, q5, q6, q7 = QT[0], QT[1], QT[2], QT[3], QT[4], QT[5], QT[6], QT[7]
+    q8, q9, q10, q11 = QT[8], QT[9], QT[10], QT[11]
+    for i in range(QT.shape[1]):
+        t[i] = ((((q0[i] * b0 + q1[i] * b1) + (q2[i] * b2 + q3[i] * b3))
+                 + ((q4[i] * b4 + q5[i] * b5) + (q6[i] * b6 + q7[i] * b7)))
+                + ((q8[i] * b8 + q9[i] * b9) + (q10[i] * b10 + q11[i] * b11)))
 
 
 @njit(cache=True, nogil=True, inline="always", error_model="numpy", fastmath={"contract"})
@@ -567,33 +587,40 @@ class PiecewiseChebyshev:
 
     # ---------------------------------------------------------------- integrals
     def integrals(self, k_first, out):
-        """Fill out (n, C) with the integrals over samples k_first .. k_first + n - 1.
+        """Fill out (C, n), channel-major, with the integrals over samples k_first ..
+        k_first + n - 1 (out[ch, i]: channel ch of sample k_first + i).
 
         With ``workers`` = 2 a long request is cut in two halves computed at once in
         two threads (every kernel releases the GIL; BLAS is held to one thread
         meanwhile, since its own threads would compete for the same cores)."""
-        n = out.shape[0]
+        if out.shape[0] != self.C:
+            raise ValueError(f"out must be ({self.C}, n), channel-major; got {out.shape}")
+        n = out.shape[1]
         if n == 0:
             return
         k0, k1 = int(k_first), int(k_first) + n - 1
         if (k0 - 1) * self.dt < self.edges[0] - 1e-9 or k1 * self.dt > self.edges[-1] + 1e-9:
             raise ValueError(f"samples {k0}..{k1} leave the span "
                              f"[{self.edges[0]}, {self.edges[-1]}] s")
+        if not out.flags.c_contiguous:           # the kernels write whole rows
+            y = np.empty(out.shape)
+            self.integrals(k_first, y)
+            out[...] = y
+            return
         pool = _pool() if self.workers > 1 and n >= PARALLEL_MIN else None
         with _blas_one_thread():
             if pool is None:
-                self._integrals(k0, out, self.stats)
+                self._integrals(k0, k1, out, k0, self.stats)
                 return
-            h = n // 2
+            h = k0 + n // 2
             part = _new_stats()
-            f = pool.submit(self._integrals, k0 + h, out[h:], part)
-            self._integrals(k0, out[:h], self.stats)
+            f = pool.submit(self._integrals, h, k1, out, k0, part)
+            self._integrals(k0, h - 1, out, k0, self.stats)
             f.result()
         _merge_stats(self.stats, part)
 
-    def _integrals(self, k0, out, stats):
-        n = out.shape[0]
-        k1 = k0 + n - 1
+    def _integrals(self, k0, k1, out, k_base, stats):
+        """Samples k0 .. k1 into out[:, k - k_base]."""
         dt, m = self.dt, self.m
         sec = stats["seconds"]
         t0 = time.perf_counter()
@@ -623,7 +650,7 @@ class PiecewiseChebyshev:
                 bad = np.zeros(sel.shape[0], dtype=np.bool_)
                 st = cell_starts(S, mc)
                 integrate_cells(Y, m, ks[sel], st, cell_matrix_t(mc, m, dt), tol[sel],
-                                size[sel], k0, out, bad)
+                                size[sel], k0, k1, k_base, out, bad)
                 stats["cells"] += st.shape[0] * int((~bad).sum())
                 if bad.any():
                     if mc // 2 >= CELL_MIN:
@@ -645,6 +672,6 @@ class PiecewiseChebyshev:
             ksl = ksl[(ksl >= k0) & (ksl <= k1)]
         if ksl.shape[0]:
             slow_samples(ksl, dt, self.edges, self.first, self.last, p0, pc["lo"], pc["hi"],
-                         coef, npts, GLX, GLW, k0, out)
+                         coef, npts, GLX, GLW, k_base, out)
             stats["slow"] += ksl.shape[0]
         sec["slow"] += time.perf_counter() - t2

@@ -199,6 +199,60 @@ def motion_rates(ts, alpha0, omega_c, seg, ship, par, earth, tn, Y, F, Fd, out):
         out[i, 2] += omega_c
 
 
+@njit(cache=True, nogil=True, error_model="numpy")
+def body_rates(ts, seg, ship, par, earth, tn, Y, F, Fd, out):
+    """The body's omega_ib^b [rad/s] and f^b [m/s^2] at the times ts [s] into out[:, 0:3],
+    out[:, 3:6]: ``motion_rates`` with no turntable (the same formulas, the same
+    results to the last bit), at a third of its cost per point.
+
+    The point kernel of the general generator (``rins.truth.ChebyshevTruth``), whose
+    points are sparse: nothing is shared between points, so nothing is computed for
+    sharing (``_block``'s expansions about a mid-time, its per-block tables)."""
+    j = 0
+    om = earth[2]
+    e2 = earth[1]
+    yaw = ship[2, 0] != 0.0
+    for i in range(ts.shape[0]):
+        t = ts[i]
+        sn, cs = ship_phases(t, ship)
+        j = node_interval(tn, t, j)
+        lat = par[PAR_LAT0] + dlat_hermite_d(t, j, tn, Y, F, Fd)[0]
+        sL = math.sin(lat)
+        cL = math.cos(lat)
+        s2 = sL * sL
+        w = 1.0 - e2 * s2
+        isq = 1.0 / math.sqrt(w)
+        r_n = earth[0] * isq
+        r_m = earth[0] * (1.0 - e2) * isq * isq * isq
+        g0 = earth[3] * (1.0 + earth[4] * s2) * isq
+        kin = kinematics_core_inline(t, 0.0, segment_index(seg, t), seg, ship, par, sn, cs)
+        vE, vN, vU, h = kin[0], kin[1], kin[2], kin[6]
+        if yaw:
+            sps, cps = math.sin(kin[7]), math.cos(kin[7])
+        else:
+            sps, cps = kin[13], kin[14]
+        C, wnb = dcm_rate_trig(sps, cps, math.sin(kin[8]), math.cos(kin[8]),
+                               math.sin(kin[9]), math.cos(kin[9]), kin[10], kin[11], kin[12])
+        g = g0 * (1.0 - (earth[5] + earth[6] * sL * sL) * h + earth[7] * h * h)
+        wenE = -vN / (r_m + h)
+        wenN = vE / (r_n + h)
+        wenU = wenN * (sL / cL)
+        i0 = wenE
+        i1 = om * cL + wenN
+        i2 = om * sL + wenU
+        k1 = i1 + om * cL
+        k2 = i2 + om * sL
+        fn0 = kin[3] + (k1 * vU - k2 * vN)
+        fn1 = kin[4] + (k2 * vE - wenE * vU)
+        fn2 = kin[5] + (wenE * vN - k1 * vE) + g
+        out[i, 0] = wnb[0] + C[0] * i0 + C[3] * i1 + C[6] * i2
+        out[i, 1] = wnb[1] + C[1] * i0 + C[4] * i1 + C[7] * i2
+        out[i, 2] = wnb[2] + C[2] * i0 + C[5] * i1 + C[8] * i2
+        out[i, 3] = C[0] * fn0 + C[3] * fn1 + C[6] * fn2
+        out[i, 4] = C[1] * fn0 + C[4] * fn1 + C[7] * fn2
+        out[i, 5] = C[2] * fn0 + C[5] * fn1 + C[8] * fn2
+
+
 @njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _accumulate(out, glw, half, a0, a1, a2, b0, b1, b2):
     """Add the Gauss-Legendre weighted sum of one block's rates (out: omega, f per node)

@@ -13,7 +13,7 @@ attitude the navigation computer measures (its encoders). Three classes:
       omega_is^s = C_b^s omega_ib^b + omega_bs^s
       f^s        = C_b^s f^b + a_lever^s      (a_lever: table motion x lever arm)
 
-  (numba kernels: ``rins.motion_imu.motion_rates``, ``rins.turntable.table_rates``) are
+  (numba kernels: ``rins.motion_imu.body_rates``, ``rins.turntable.table_rates``) are
   integrated over each sample by piecewise Chebyshev interpolation between the
   breakpoints of the trajectory and of the turntable's angle profiles
   (``rins.chebyshev``): ~5 evaluations of the rates per second of motion.
@@ -189,18 +189,18 @@ class ChebyshevTruth(QuadratureTruth):
     def _point_rates(self, ts, out):
         """omega_is^s, f^s (and the lever-arm term) at the times ts into out (the
         integrator may call it from two threads at once: it keeps no state)."""
-        from .motion_imu import motion_rates
+        from .motion_imu import body_rates
         from .turntable import table_rates
         body = np.empty((ts.shape[0], 6))
         if self.moving:
-            motion_rates(ts, 0.0, 0.0, *self._body._args, body)
+            body_rates(ts, *self._body._args, body)
         else:
             body[:, :3] = self.w_b
             body[:, 3:] = self.f_b
         table_rates(ts, body, self._prof, self._meta, self._axes, out)
 
     def _samples(self, k_first, n):
-        """Integrals (n, C) of samples k_first .. k_first + n - 1, from the block read
+        """Integrals (C, n) of samples k_first .. k_first + n - 1, from the block read
         ahead: the integrator's cost per request is partly fixed (the pieces cut by the
         request's ends are fitted twice, its Python glue), so it is asked for BLOCK
         samples at a time whatever the caller's chunk (``tools/bench.py`` section 4)."""
@@ -210,12 +210,13 @@ class ChebyshevTruth(QuadratureTruth):
             I = self.integrator
             k_end = max(int(math.floor((I.edges[-1] + 1e-9) / I.dt)), k_first + n - 1)
             m = min(max(n, BLOCK), k_end - k_first + 1)
-            if self._y is None or self._y.shape[0] < m:
-                self._y = np.empty((m, self.integrator.C))   # reused: page faults once
-            self.integrator.integrals(k_first, self._y[:m])
+            if self._y is None or self._y.shape[1] != m:
+                # reused (its page faults are paid once; a shorter last block is new)
+                self._y = np.empty((I.C, m))
+            I.integrals(k_first, self._y)
             blk = self._block = (k_first, m)
         i = k_first - blk[0]
-        return self._y[i:i + n]
+        return self._y[:, i:i + n]
 
     def increments(self, k_first, dtheta, dv):
         split_columns(self._samples(k_first, dtheta.shape[0]), dtheta, dv)
@@ -223,7 +224,7 @@ class ChebyshevTruth(QuadratureTruth):
     def lever_arm_increments(self, k_first, n):
         if not self._lever:
             return None
-        return self._samples(k_first, n)[:, 6:9].copy()
+        return np.ascontiguousarray(self._samples(k_first, n)[6:9].T)
 
 
 BLOCK = 1 << 18         # samples the general generator computes per request
@@ -231,11 +232,12 @@ BLOCK = 1 << 18         # samples the general generator computes per request
 
 @njit(cache=True, nogil=True)
 def split_columns(y, a, b):
-    """a[:] = y[:, 0:3], b[:] = y[:, 3:6] (numpy's strided copy of 3-wide rows is slow)."""
+    """a[:] = y[0:3].T, b[:] = y[3:6].T (y channel-major; numpy's strided copy of
+    3-wide rows is slow)."""
     for i in range(a.shape[0]):
         for c in range(3):
-            a[i, c] = y[i, c]
-            b[i, c] = y[i, 3 + c]
+            a[i, c] = y[c, i]
+            b[i, c] = y[3 + c, i]
 
 
 def _table_frequency(mech):

@@ -68,8 +68,9 @@ def test_integrals_match_the_closed_form_across_a_breakpoint():
     dt = 0.01
     pc = make(dt)
     k0, n = 300, 200                       # samples 3.0 .. 5.0 s, breakpoint at 3.37
-    y = np.empty((n, 3))
+    y = np.empty((3, n))
     pc.integrals(k0, y)
+    y = y.T
     ref = exact(k0, n, float(dt))
     assert np.all(np.abs(y - ref).max(0) <= REL * np.abs(ref).max(0))
     assert pc.stats["slow"] >= 1           # the breakpoint sample went part by part
@@ -81,8 +82,9 @@ def test_tail_test_catches_an_underestimated_frequency():
     dt = 0.01
     pc = make(dt, omega=0.05, piece_max=20.0)
     k0, n = 1000, 300
-    y = np.empty((n, 3))
+    y = np.empty((3, n))
     pc.integrals(k0, y)
+    y = y.T
     assert pc.stats["refits"] > 0
     ref = exact(k0, n, dt)
     assert np.all(np.abs(y - ref).max(0) <= REL * np.abs(ref).max(0))
@@ -90,19 +92,19 @@ def test_tail_test_catches_an_underestimated_frequency():
 
 def test_chunking_changes_results_only_at_rounding_level():
     pc = make(0.01)
-    whole = np.empty((1200, 3))
+    whole = np.empty((3, 1200))
     pc.integrals(250, whole)
-    parts = np.empty((1200, 3))
+    parts = np.empty((3, 1200))
     for a in range(0, 1200, 377):
         b = min(1200, a + 377)
-        pc.integrals(250 + a, parts[a:b])
+        pc.integrals(250 + a, parts[:, a:b])       # not contiguous: through a copy
     assert np.abs(parts - whole).max() <= 1e-16 * np.abs(whole).max() * 10
 
 
 def test_samples_outside_the_span_are_refused():
     pc = make(0.01)
     with pytest.raises(ValueError, match="leave the span"):
-        pc.integrals(5990, np.empty((20, 3)))
+        pc.integrals(5990, np.empty((3, 20)))
 
 
 def _static(hpr=(10.0, 3.0, -5.0)):
