@@ -101,6 +101,17 @@ def test_chunking_changes_results_only_at_rounding_level():
     assert np.abs(parts - whole).max() <= 1e-16 * np.abs(whole).max() * 10
 
 
+def test_two_threads_give_the_one_thread_result():
+    one, two = make(0.01, workers=1), make(0.01, workers=2)
+    a, b = np.empty((3, 5000)), np.empty((3, 5000))       # above PARALLEL_MIN: split
+    one.integrals(30, a)
+    two.integrals(30, b)
+    assert two.workers == min(2, __import__("os").cpu_count())
+    assert np.abs(a - b).max() <= 1e-16 * np.abs(a).max() * 10
+    ref = np.array(exact(30, 5000, 0.01)).T
+    assert np.all(np.abs(b - ref).max(1) <= REL * np.abs(ref).max(1))
+
+
 def test_samples_outside_the_span_are_refused():
     pc = make(0.01)
     with pytest.raises(ValueError, match="leave the span"):

@@ -352,6 +352,31 @@ def test_rates_from_numpy_formulas(rich):
     np.testing.assert_allclose(f, f_ref, rtol=0, atol=1e-13)
 
 
+@pytest.mark.parametrize("ship", [True, False])
+def test_body_rate_kernel_matches_the_formulas(ship, rich, rich_calm):
+    """body_rates (the general generator's point kernel) against the numpy formulas from
+    state(), at times in random order (as a fit's nodes come), and bit for bit against
+    the quadrature's kernel with the turntable at rest."""
+    from rins.motion_imu import body_rates, motion_rates
+    tr = rich if ship else rich_calm
+    t = np.random.default_rng(7).uniform(-0.5, tr.duration, 400)
+    st = tr.state(t)
+    w_in, w_en = _omega_in_n(st)
+    g = np.array([earth.gravity(E, math.sin(la), h) for la, h in zip(st["lat"], st["h"])])
+    f_n = st["a_n"] + np.cross(2 * earth.omega_ie_n(E, st["lat"]) + w_en, st["v_n"])
+    f_n[:, 2] += g
+    C_n_b = np.swapaxes(st["C_b_n"], 1, 2)
+    w_ref = st["omega_nb_b"] + np.einsum("nij,nj->ni", C_n_b, w_in)
+    f_ref = np.einsum("nij,nj->ni", C_n_b, f_n)
+    out = np.empty((t.size, 6))
+    body_rates(t, *tr.kernel_args(), out)
+    np.testing.assert_allclose(out[:, :3], w_ref, rtol=0, atol=1e-16)
+    np.testing.assert_allclose(out[:, 3:], f_ref, rtol=0, atol=1e-13)
+    ref = np.empty((t.size, 6))
+    motion_rates(t, 0.0, 0.0, *tr.kernel_args(), ref)
+    assert np.array_equal(out, ref)
+
+
 def test_rk4_attitude_follows_truth(rich):
     """RK4 on q_s_n with the point rates: dq/dt = (q * w_is^s - w_in^n * q) / 2."""
     omega_c, alpha0, T, h = 5 * DEG, 0.2, 10.0, 2e-3
