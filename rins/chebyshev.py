@@ -14,20 +14,23 @@ Approximation Practice, ch. 8). Per interval:
 
 1. pieces: the interval's whole samples (t_{K_a}, t_{K_b}] are cut into *pieces* of at
    most ``piece_max`` seconds, each a whole number of samples, and the pieces into
-   *cells* of ``M`` samples (the last cell of an interval may be shorter);
+   *cells* of at most ``M`` samples, as equal as whole samples allow. The pieces of the
+   whole span are planned once (``_plan``); a request only selects those it needs;
 2. fit: g at the N first-kind Chebyshev points of each piece (the only evaluations of
-   g: about 5 per second on the ship case), coefficients by the discrete cosine
+   g: about 4-6 per second on the ship case), coefficients by the discrete cosine
    transform. N grows with the piece's length times the fastest frequency of g; the
    last two coefficients must fall below ``TOL`` times the size of g on the piece, or
    the piece is fitted again with more points (a posteriori, per piece);
 3. re-expand: the piece's series is re-expanded on each of its cells with ``M_CELL``
    coefficients (one matrix per piece shape, one matrix product for all pieces of a
    shape), and the tail test is made again per cell;
-4. integrate: a cell is M samples on [-1, 1] with boundaries x_i = -1 + 2 i / M in
-   every cell alike, so one matrix Q (M, M_CELL) takes any cell's coefficients to its
-   M sample integrals exactly: Q_ik = dt/2 * integral over sample i of T_k, by
-   Gauss-Legendre (exact for these degrees), Q_i0 = dt exactly. All cells of a chunk
-   are one matrix product.
+4. integrate: a cell is Mc samples on [-1, 1] with boundaries x_i = -1 + 2 i / Mc in
+   every cell alike, so one matrix Q (Mc, M_CELL) takes any cell's coefficients to its
+   Mc sample integrals exactly: Q_ik = dt/2 * integral over sample i of T_k, by
+   Gauss-Legendre (exact for these degrees), Q_i0 = dt exactly. One numba kernel per
+   shape (``integrate_cells``) applies it, channel by channel into contiguous rows of
+   a channel-major output, with the last four coefficients left out where their sum
+   is within the tolerance (most cells: 72 instead of 96 multiply-adds per sample).
 
 A sample that contains a breakpoint, and every sample of an interval too short for a
 piece, is integrated part by part (each part in its own interval, the widths adding up
@@ -39,8 +42,9 @@ Sample boundaries are integers: which boundaries fall inside an interval is deci
 the exact k dt - t0 (``two_prod``), never on the rounded k dt, and cells and pieces are
 whole numbers of samples, so adjacent pieces share their boundary exactly. The pieces
 depend only on the breakpoints and dt, never on which samples are asked for, so the
-results do not depend on the chunking. Units: t in s; g in any unit; y in that unit
-times s.
+results do not depend on the chunking (to the rounding of the re-expansion product,
+whose BLAS sums follow the matrices' shapes). A request is shared by two threads.
+Units: t in s; g in any unit; y in that unit times s.
 """
 import math
 import os
@@ -505,7 +509,7 @@ class PiecewiseChebyshev:
     def _npts(self, L):
         """Points of the first fit of pieces of lengths L [s]: the measured convergence on
         the ship case (docs/motion.md), rounded up to a multiple of 4 (fewer batches)."""
-        n = np.ceil((12.0 + 3.7 * self.omega * np.asarray(L)) / 4.0) * 4.0
+        n = np.ceil((12.0 + 3.2 * self.omega * np.asarray(L)) / 4.0) * 4.0
         return np.clip(n, N_MIN, N_MAX).astype(np.int64)
 
     def _plan(self):

@@ -171,13 +171,13 @@ def section_peer(lib):
         print("   pyins: not installed (pip install '.[peers]' to add the column)")
 
 
-def _generate(make, n, chunk=65536):
+def _generate(make, n, chunk=65536, repeats=2):
     """Seconds to generate samples 0 .. n with a fresh truth object in pipeline-sized
-    chunks, best of two (the second with warm numba and matrix caches)."""
+    chunks, best of ``repeats`` (after a warm-up call: numba and matrix caches)."""
     th, dv = np.empty((chunk, 3)), np.empty((chunk, 3))
     make().increments(0, th[:2], dv[:2])                       # compile / warm
     best, last = np.inf, None
-    for _ in range(2):
+    for _ in range(repeats):
         truth = make()
         t0 = time.perf_counter()
         k = 0
@@ -214,7 +214,9 @@ def section_generation():
         truth, earth = build_truth(sc)
         n = sc.n_steps
         make = (lambda: build_truth(sc)[0]) if alt is None else (lambda: alt(truth, sc))
-        t_gen, fastest = _generate(make, n)
+        # the fast generators best of 5, as the mechanization (the slow references, which
+        # take seconds a pass, best of 2): the machine varies by +-15 % from run to run
+        t_gen, fastest = _generate(make, n, repeats=5 if alt is None else 2)
         th, dv = np.empty((n + 1, 3)), np.empty((n + 1, 3))
         truth.increments(0, th, dv)
         st0 = truth.states(np.zeros(1))
@@ -223,7 +225,7 @@ def section_generation():
         fam = FAMILIES["ignagni" if nav.algorithm == "ignagni" else "previous"]
         vert = 1 if nav.vertical == "fixed" else 0
         best = np.inf
-        for _ in range(3):
+        for _ in range(5):
             state = np.zeros(10)
             state[:4] = st0["q_s_n"][0]
             state[4:7] = st0["v_n"][0]
@@ -241,6 +243,13 @@ def section_generation():
             # the wall time)
             st = fastest.integrator.stats
             parts = ", ".join(f"{k} {v / n * 1e9:.0f}" for k, v in st["seconds"].items())
+
+            def one_thread():
+                tr = build_truth(sc)[0]
+                tr.integrator.workers = 1
+                return tr
+            t1, _ = _generate(one_thread, n, repeats=3)
+            print(f"     on one thread: {n / t1:.3g} samples/s, gen/mech time {t1 / best:.2f}")
             print(f"     stages, ns/sample, both threads: {parts}; mechanization "
                   f"{best / n * 1e9:.0f}; {st['evaluations'] / n * 100:.2f} evaluations of "
                   f"the rates per second of motion")
