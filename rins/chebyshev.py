@@ -180,15 +180,18 @@ def cell_matrix_t(M, m, dt):
     return QT
 
 
+@lru_cache(maxsize=None)
 def cell_starts(S, M):
     """First samples (0-based) of the cells of a piece of S samples: M apart, the last
     one moved back to end at S (it overlaps its neighbour, whose samples it then
     overwrites), or a single cell of S samples when S < M."""
     if S <= M:
-        return np.zeros(1, dtype=np.int64)
-    J = -(-S // M)
-    st = np.arange(J, dtype=np.int64) * M
-    st[-1] = S - M
+        st = np.zeros(1, dtype=np.int64)
+    else:
+        J = -(-S // M)
+        st = np.arange(J, dtype=np.int64) * M
+        st[-1] = S - M
+    st.setflags(write=False)
     return st
 
 
@@ -335,7 +338,8 @@ def integrate_cells(Y, m, ks, starts, QT, tol, size, k_lo, k_hi, k_base, out, ba
     sample before the piece; starts (J,): first sample of each cell in its piece (the
     last cell may overlap its neighbour and then overwrites it); QT (m, Mc): the cell
     integral matrix, transposed. A piece one of whose cells has its last two
-    coefficients above tol[r] size[r, ch] is marked bad[r] and not written.
+    coefficients above tol[r] size[r, ch] is marked bad[r] and not written. Returns
+    the number of bad pieces.
 
     For m = 16 the coefficients are held in registers and each sum is a fixed tree
     over a whole cell, written to a contiguous row: a loop that vectorises (with the
@@ -345,6 +349,7 @@ def integrate_cells(Y, m, ks, starts, QT, tol, size, k_lo, k_hi, k_base, out, ba
     J = starts.shape[0]
     Mc = QT.shape[1]
     tmp = np.empty(Mc)
+    nbad = 0
     for r in range(ks.shape[0]):
         for j in range(J):
             for ch in range(C):
@@ -353,6 +358,7 @@ def integrate_cells(Y, m, ks, starts, QT, tol, size, k_lo, k_hi, k_base, out, ba
                 if t > tol[r] * size[r, ch]:
                     bad[r] = True
         if bad[r]:
+            nbad += 1
             continue
         for j in range(J):
             k0 = ks[r] + 1 + starts[j]               # the cell's first sample
@@ -383,6 +389,7 @@ def integrate_cells(Y, m, ks, starts, QT, tol, size, k_lo, k_hi, k_base, out, ba
                 if not whole:
                     for i in range(i0, i1):
                         out[ch, k0 - k_base + i] = tmp[i]
+    return nbad
 
 
 @njit(cache=True, nogil=True, inline="always", error_model="numpy", fastmath={"contract"})
@@ -590,13 +597,14 @@ class PiecewiseChebyshev:
         return coef, size
 
     # ---------------------------------------------------------------- integrals
-    def integrals(self, k_first, out):
+    def integrals(self, k_first, out, workers=None):
         """Fill out (C, n), channel-major, with the integrals over samples k_first ..
         k_first + n - 1 (out[ch, i]: channel ch of sample k_first + i).
 
         With ``workers`` = 2 a long request is cut in two halves computed at once in
         two threads (every kernel releases the GIL; BLAS is held to one thread
-        meanwhile, since its own threads would compete for the same cores)."""
+        meanwhile, since its own threads would compete for the same cores); workers
+        overrides ``self.workers`` for this request."""
         if out.shape[0] != self.C:
             raise ValueError(f"out must be ({self.C}, n), channel-major; got {out.shape}")
         n = out.shape[1]
@@ -611,7 +619,8 @@ class PiecewiseChebyshev:
             self.integrals(k_first, y)
             out[...] = y
             return
-        pool = _pool() if self.workers > 1 and n >= PARALLEL_MIN else None
+        w = self.workers if workers is None else workers
+        pool = _pool() if w > 1 and n >= PARALLEL_MIN else None
         with _blas_one_thread():
             if pool is None:
                 self._integrals(k0, k1, out, k0, self.stats)
@@ -644,19 +653,20 @@ class PiecewiseChebyshev:
         Mc = pc["Mc"].copy()
         while todo.shape[0]:
             keys = (npts[todo] << 42) + (Sp[todo] << 21) + Mc[todo]
+            order = np.argsort(keys, kind="stable")
+            cuts = np.flatnonzero(np.diff(keys[order])) + 1
             redo = []
-            for key in np.unique(keys):
-                sel = todo[keys == key]
+            for sel in np.split(todo[order], cuts):
                 nn, S, mc = int(npts[sel[0]]), int(Sp[sel[0]]), int(Mc[sel[0]])
                 E = cell_maps(nn, S, mc, m)                                   # (J m, n)
                 X = np.ascontiguousarray(coef[sel, :nn, :].transpose(1, 0, 2)).reshape(nn, -1)
                 Y = E @ X                                                      # (J m, p C)
                 bad = np.zeros(sel.shape[0], dtype=np.bool_)
                 st = cell_starts(S, mc)
-                integrate_cells(Y, m, ks[sel], st, cell_matrix_t(mc, m, dt), tol[sel],
-                                size[sel], k0, k1, k_base, out, bad)
-                stats["cells"] += st.shape[0] * int((~bad).sum())
-                if bad.any():
+                nbad = integrate_cells(Y, m, ks[sel], st, cell_matrix_t(mc, m, dt), tol[sel],
+                                       size[sel], k0, k1, k_base, out, bad)
+                stats["cells"] += st.shape[0] * (sel.shape[0] - nbad)
+                if nbad:
                     if mc // 2 >= CELL_MIN:
                         redo.append(sel[bad])
                     else:                            # no cells: the slow path

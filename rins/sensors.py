@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def apply_errors(dtheta, dv, dt, K_g, eps, K_a, nabla, out_dtheta, out_dv):
     """out = K @ in + bias * dt, per sample, for gyros (K_g, eps) and accelerometers (K_a, nabla).
 

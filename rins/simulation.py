@@ -135,6 +135,10 @@ def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None):
     dt = sc.dt
     n_steps, every = sc.n_steps, sc.output_every
     truth, earth = build_truth(sc)
+    if hasattr(truth, "prefetch"):
+        # the next block of increments is computed while this one is navigated (the
+        # full-rate loop of a 10 h ship voyage: 79 instead of 102 ns/sample)
+        truth.prefetch = True
     sensors = SensorModel(sc.imu, dt, sc.seed)
     vertical = VERTICAL_MODES[sc.navigation.vertical]
     ref = np.array([sc.site.latitude, sc.site.longitude, sc.site.height])

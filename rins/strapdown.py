@@ -123,7 +123,7 @@ def write_row(out, row, q0, q1, q2, q3, vE, vN, vU, dlat, dlon, h):
 # error_model="numpy": float division without Python zero checks (a branch per
 # division); fastmath "contract" only lets LLVM fuse multiply-adds, which keeps
 # the result deterministic and is never less accurate.
-@njit(cache=True, error_model="numpy", fastmath={"contract"})
+@njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
 def mechanize(dtheta, dv, dt, earth, ref, vertical, state, prev, k_first, out_every, out):
     """Run the mechanization over one chunk of samples.
 

@@ -77,7 +77,7 @@ def new_hist(state, prev_dtheta=None, prev_dv=None):
     return hist
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract"})
+@njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
 def mechanize_general(dtheta, dv, dt, earth, ref, vertical, state, hist, k_first, out_every, out,
                       nsub, family, midpoint):
     """Run the mechanization over one chunk of samples (see the module docstring).

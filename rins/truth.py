@@ -184,7 +184,12 @@ class ChebyshevTruth(QuadratureTruth):
         self.integrator = PiecewiseChebyshev(self._point_rates, self.bps, t_lo, t_hi, self.dt,
                                              omega, C, ((0, 3), (3, 6), (6, 9))[:C // 3])
         self._block = None
-        self._y = None
+        self._y = self._spare = None
+        self._next = None
+        # compute the next block in a background thread while the caller works on this
+        # one (``rins.simulation.simulate`` sets it: the mechanization then hides most
+        # of the generation); off by default, so that a lone generator uses both cores
+        self.prefetch = False
 
     def _point_rates(self, ts, out):
         """omega_is^s, f^s (and the lever-arm term) at the times ts into out (the
@@ -202,21 +207,50 @@ class ChebyshevTruth(QuadratureTruth):
     def _samples(self, k_first, n):
         """Integrals (C, n) of samples k_first .. k_first + n - 1, from the block read
         ahead: the integrator's cost per request is partly fixed (the pieces cut by the
-        request's ends are fitted twice, its Python glue), so it is asked for BLOCK
-        samples at a time whatever the caller's chunk (``tools/bench.py`` section 4)."""
+        request's ends are fitted twice, its Python glue), so it is asked for a block of
+        about BLOCK samples, a whole number of the caller's chunks, whatever that chunk
+        (``tools/bench.py`` section 4). With ``prefetch`` the next block is computed in
+        a background thread (one worker) while the caller uses this one."""
         blk = self._block
         if blk is None or not (blk[0] <= k_first and k_first + n <= blk[0] + blk[1]):
-            # the last sample the integrator accepts (its span's end, to 1e-9 s)
             I = self.integrator
+            # the last sample the integrator accepts (its span's end, to 1e-9 s)
             k_end = max(int(math.floor((I.edges[-1] + 1e-9) / I.dt)), k_first + n - 1)
-            m = min(max(n, BLOCK), k_end - k_first + 1)
-            if self._y is None or self._y.shape[1] != m:
-                # reused (its page faults are paid once; a shorter last block is new)
-                self._y = np.empty((I.C, m))
-            I.integrals(k_first, self._y)
+            if n < READ_AHEAD_MIN:            # a lone sample or so: no block
+                y = np.empty((I.C, n))
+                if self._next is not None:    # one request at a time; the block stays
+                    self._next[3].result()
+                I.integrals(k_first, y)
+                return y
+            m = min(n * max(1, BLOCK // n), k_end - k_first + 1)
+            nxt = self._wait_prefetch()
+            if nxt is not None and nxt[0] == k_first and nxt[1] == m:
+                self._y, self._spare = nxt[2], self._y
+            else:
+                if self._y is None or self._y.shape[1] != m:
+                    # reused (its page faults are paid once; a shorter last block is new)
+                    self._y = np.empty((I.C, m))
+                I.integrals(k_first, self._y)
             blk = self._block = (k_first, m)
+            start = k_first + m
+            if self.prefetch and start <= k_end:
+                m2 = min(m, k_end - start + 1)
+                y2 = self._spare
+                if y2 is None or y2.shape[1] != m2:
+                    y2 = np.empty((I.C, m2))
+                self._spare = None
+                f = _prefetch_pool().submit(I.integrals, start, y2, workers=PREFETCH_WORKERS)
+                self._next = (start, m2, y2, f)
         i = k_first - blk[0]
         return self._y[:, i:i + n]
+
+    def _wait_prefetch(self):
+        """The block read ahead, once finished (start, length, array), or None."""
+        nxt, self._next = self._next, None
+        if nxt is None:
+            return None
+        nxt[3].result()                       # its errors surface here
+        return nxt[:3]
 
     def increments(self, k_first, dtheta, dv):
         split_columns(self._samples(k_first, dtheta.shape[0]), dtheta, dv)
@@ -228,6 +262,17 @@ class ChebyshevTruth(QuadratureTruth):
 
 
 BLOCK = 1 << 18         # samples the general generator computes per request
+READ_AHEAD_MIN = 256    # shorter requests are computed as they come
+PREFETCH_WORKERS = 1    # the caller's thread is busy meanwhile (two were slower: 94 vs 77-84)
+_PREFETCH = []
+
+
+def _prefetch_pool():
+    """The one background thread that reads blocks ahead, made on first use."""
+    if not _PREFETCH:
+        from concurrent.futures import ThreadPoolExecutor
+        _PREFETCH.append(ThreadPoolExecutor(1, thread_name_prefix="rins-prefetch"))
+    return _PREFETCH[0]
 
 
 @njit(cache=True, nogil=True)

@@ -172,6 +172,27 @@ def test_ship_on_dual_axis_matches_quadrature():
         assert np.abs(b - d).max() <= tol * np.abs(d).max()
 
 
+def test_read_ahead_in_the_background_changes_nothing():
+    """ChebyshevTruth with prefetch (as rins.simulation runs it): blocks read ahead in a
+    background thread give the increments of the plain generator, chunk after chunk and
+    when the caller jumps about."""
+    mech = schemes.Mechanism(schemes.preset("dual_axis_16"))
+    veh = _static()
+    plain = ChebyshevTruth(veh, mech, 0.01, 6000.0)
+    ahead = ChebyshevTruth(veh, mech, 0.01, 6000.0)
+    ahead.prefetch = True
+    c = 70000                               # blocks of 3 chunks: read ahead twice
+    for k0 in [0, 1, 1 + c, 1 + 2 * c, 1 + 3 * c, 1 + 4 * c, 12345, 1 + 5 * c, 1 + 6 * c, 1 + 7 * c]:
+        n = 1 if k0 == 0 else min(c, 600001 - k0)
+        a, b = np.empty((n, 3)), np.empty((n, 3))
+        p, q = np.empty((n, 3)), np.empty((n, 3))
+        plain.increments(k0, a, b)
+        ahead.increments(k0, p, q)
+        assert np.abs(p - a).max() <= 1e-15 * np.abs(a).max()
+        assert np.abs(q - b).max() <= 1e-15 * np.abs(b).max()
+    assert ahead._next is not None or ahead._block[0] + ahead._block[1] > 600000
+
+
 def test_table_kernel_matches_the_numpy_mechanism():
     rng = np.random.default_rng(4)
     t = rng.uniform(-40.0, 900.0, 4000)

@@ -191,6 +191,26 @@ def _generate(make, n, chunk=65536, repeats=2):
     return best, last
 
 
+def _request_scan(truth, total=1 << 18, k0=50000):
+    """One-thread cost per sample of the Chebyshev integrator by request size: what the
+    generator's read-ahead block (rins.truth.BLOCK) saves."""
+    I = truth.integrator
+    y = np.empty((I.C, total))
+    I.integrals(k0, y)                                  # warm: matrices of every shape
+    cost = {}
+    for size in (4096, 32768, total):
+        part = np.empty((I.C, size))
+        best = np.inf
+        for _ in range(3):
+            t0 = time.perf_counter()
+            for a in range(0, total, size):
+                I.integrals(k0 + a, part)
+            best = min(best, time.perf_counter() - t0)
+        cost[size] = best / total * 1e9
+    print("     one thread by request size, ns/sample: " + ", ".join(
+        f"{s}: {c:.0f} ({c / cost[total]:.2f}x)" for s, c in cost.items()))
+
+
 def section_generation():
     """Truth generation vs mechanization throughput, static and ship-motion cases."""
     from rins.motion_imu import MotionIMU
@@ -243,6 +263,9 @@ def section_generation():
             # the wall time)
             st = fastest.integrator.stats
             parts = ", ".join(f"{k} {v / n * 1e9:.0f}" for k, v in st["seconds"].items())
+            print(f"     stages, ns/sample, both threads: {parts}; mechanization "
+                  f"{best / n * 1e9:.0f}; {st['evaluations'] / n * 100:.2f} evaluations of "
+                  f"the rates per second of motion")
 
             def one_thread():
                 tr = build_truth(sc)[0]
@@ -250,9 +273,8 @@ def section_generation():
                 return tr
             t1, _ = _generate(one_thread, n, repeats=3)
             print(f"     on one thread: {n / t1:.3g} samples/s, gen/mech time {t1 / best:.2f}")
-            print(f"     stages, ns/sample, both threads: {parts}; mechanization "
-                  f"{best / n * 1e9:.0f}; {st['evaluations'] / n * 100:.2f} evaluations of "
-                  f"the rates per second of motion")
+            if "dual-axis" in label:
+                _request_scan(one_thread())
     print("   (target for the moving-vehicle issue: gen/mech time <= 1)")
 
 
