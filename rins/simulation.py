@@ -122,13 +122,15 @@ def build_truth(sc):
     return ChebyshevTruth(vehicle, mech, sc.dt, sc.duration, seed=sc.seed), earth
 
 
-def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None):
+def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, read_ahead=True):
     """Run scenario ``sc`` (a ``rins.scenario.Scenario``) and return a ``Result``.
 
     chunk_size: samples per kernel call (results do not depend on it);
     progress: show a tqdm bar; imu_sink: optional callable
     ``(k_first, dtheta_true, dv_true, dtheta, dv)`` receiving every chunk of
-    full-rate increments (rad, m/s, IMU frame), sample 0 covering (-dt, 0].
+    full-rate increments (rad, m/s, IMU frame), sample 0 covering (-dt, 0];
+    read_ahead: let the general truth generator compute its next block of increments
+    in a background thread while this one is navigated (same results to ~1e-17).
     """
     timing = {}
     t_start = time.perf_counter()
@@ -136,9 +138,9 @@ def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None):
     n_steps, every = sc.n_steps, sc.output_every
     truth, earth = build_truth(sc)
     if hasattr(truth, "prefetch"):
-        # the next block of increments is computed while this one is navigated (the
-        # full-rate loop of a 10 h ship voyage: 79 instead of 102 ns/sample)
-        truth.prefetch = True
+        # the next block of increments is computed while this one is navigated
+        # (tools/bench.py section 5)
+        truth.prefetch = bool(read_ahead)
     sensors = SensorModel(sc.imu, dt, sc.seed)
     vertical = VERTICAL_MODES[sc.navigation.vertical]
     ref = np.array([sc.site.latitude, sc.site.longitude, sc.site.height])

@@ -16,7 +16,8 @@ attitude the navigation computer measures (its encoders). Three classes:
   (numba kernels: ``rins.motion_imu.body_rates``, ``rins.turntable.table_rates``) are
   integrated over each sample by piecewise Chebyshev interpolation between the
   breakpoints of the trajectory and of the turntable's angle profiles
-  (``rins.chebyshev``): ~5 evaluations of the rates per second of motion.
+  (``rins.chebyshev``): 3.5-5.4 evaluations of the rates per second of motion, blocks
+  of ~2^18 samples read ahead (in a background thread when ``prefetch`` is set).
 * ``QuadratureTruth``: the same point rates integrated by Gauss-Legendre quadrature
   over every sample, cut at the breakpoints: slow, simple, and the independent check
   of ``ChebyshevTruth`` in the tests.

@@ -278,11 +278,32 @@ def section_generation():
     print("   (target for the moving-vehicle issue: gen/mech time <= 1)")
 
 
+def section_moving_run(hours=10.0, repeats=5):
+    """The full-rate loop of simulate() on the ship voyage (dual-axis table), with the
+    generator's blocks read ahead in a background thread and without."""
+    from rins.scenario import load_scenario
+    from rins.simulation import simulate
+    sc = load_scenario(ROOT / "scenarios/ship-dual-axis.yaml", [f"duration={hours:g} h"])
+    simulate(sc)                                            # warm
+    got = {True: [], False: []}
+    for _ in range(repeats):                                # interleaved: the machine drifts
+        for ahead in (False, True):
+            res = simulate(sc, read_ahead=ahead)
+            got[ahead].append(res.timing["full_rate"] / sc.n_steps * 1e9)
+    print(f"\n5. moving-vehicle run: simulate() on the ship voyage, {hours:g} h at 100 Hz, "
+          f"dual-axis table; full-rate loop (generation, sensors, mechanization), median of "
+          f"{repeats}")
+    med = {k: float(np.median(v)) for k, v in got.items()}
+    print(f"   generation, then navigation        {med[False]:7.1f} ns/sample")
+    print(f"   next block read ahead meanwhile    {med[True]:7.1f} ns/sample"
+          f"   ({med[False] / med[True]:.2f}x)")
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--hours", type=float, default=10.0, help="kernel section length [h]")
     p.add_argument("--skip", default="", help="comma list of sections to skip: "
-                                              "kernel,e2e,peer,generation")
+                                              "kernel,e2e,peer,generation,run")
     a = p.parse_args(argv)
     skip = set(a.skip.split(","))
     lib = exe = None
@@ -299,6 +320,8 @@ def main(argv=None):
         section_peer(lib)
     if "generation" not in skip:
         section_generation()
+    if "run" not in skip:
+        section_moving_run()
 
 
 if __name__ == "__main__":
