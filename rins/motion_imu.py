@@ -66,6 +66,32 @@ def _sincos_near(x, x0, s0, c0):
     return s0 * cd + c0 * sd, c0 * cd - s0 * sd
 
 
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def _to_body(C, w, kin, om, sL, cL, wenE, wenN, wenU, g):
+    """omega_ib^b and f^b (6-tuple) from C_b^n (9-tuple), omega_nb^b (3-tuple), the
+    kinematics tuple kin (v_n = kin[0:3], a_n = kin[3:6]), Omega [rad/s], sin and cos of
+    the latitude, the transport rate omega_en^n and gravity g [m/s^2]:
+
+        omega_ib^b = omega_nb^b + C_n^b (omega_ie^n + omega_en^n)
+        f^b        = C_n^b (a_n + (2 omega_ie^n + omega_en^n) x v_n + [0, 0, g])."""
+    vE, vN, vU = kin[0], kin[1], kin[2]
+    i0 = wenE
+    i1 = om * cL + wenN
+    i2 = om * sL + wenU
+    k1 = i1 + om * cL
+    k2 = i2 + om * sL
+    fn0 = kin[3] + (k1 * vU - k2 * vN)
+    fn1 = kin[4] + (k2 * vE - wenE * vU)
+    fn2 = kin[5] + (wenE * vN - k1 * vE) + g
+    # body axes: C_n^b = C^T
+    return (w[0] + C[0] * i0 + C[3] * i1 + C[6] * i2,
+            w[1] + C[1] * i0 + C[4] * i1 + C[7] * i2,
+            w[2] + C[2] * i0 + C[5] * i1 + C[8] * i2,
+            C[0] * fn0 + C[3] * fn1 + C[6] * fn2,
+            C[1] * fn0 + C[4] * fn1 + C[7] * fn2,
+            C[2] * fn0 + C[5] * fn1 + C[8] * fn2)
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def _block(mid, half, xs, rs, rc, j, alpha0, omega_c, seg, ship, par, earth, tn, Y, F, Fd, out):
     """Point rates omega_is^s - [0, 0, omega_c] and f^s at the times mid + half xs[q]
@@ -147,21 +173,7 @@ def _block(mid, half, xs, rs, rc, j, alpha0, omega_c, seg, ship, par, earth, tn,
         wenE = -vN / (r_mm + drm * d + h)
         wenN = vE / (r_nm + drn * d + h)
         wenU = wenN * (tm + dtm * d * (1.0 + tm * d))
-        i0 = wenE
-        i1 = om * cL + wenN
-        i2 = om * sL + wenU
-        k1 = i1 + om * cL
-        k2 = i2 + om * sL
-        fn0 = kin[3] + (k1 * vU - k2 * vN)
-        fn1 = kin[4] + (k2 * vE - wenE * vU)
-        fn2 = kin[5] + (wenE * vN - k1 * vE) + g
-        # body axes: C_n^b = C^T
-        wb0 = w[0] + C[0] * i0 + C[3] * i1 + C[6] * i2
-        wb1 = w[1] + C[1] * i0 + C[4] * i1 + C[7] * i2
-        wb2 = w[2] + C[2] * i0 + C[5] * i1 + C[8] * i2
-        fb0 = C[0] * fn0 + C[3] * fn1 + C[6] * fn2
-        fb1 = C[1] * fn0 + C[4] * fn1 + C[7] * fn2
-        fb2 = C[2] * fn0 + C[5] * fn1 + C[8] * fn2
+        wb0, wb1, wb2, fb0, fb1, fb2 = _to_body(C, w, kin, om, sL, cL, wenE, wenN, wenU, g)
         sa, ca = _rot(sam, cam, rs[6, q], rc[6, q])
         out[q, 0] = ca * wb0 + sa * wb1
         out[q, 1] = -sa * wb0 + ca * wb1
@@ -237,20 +249,8 @@ def body_rates(ts, seg, ship, par, earth, tn, Y, F, Fd, out):
         wenE = -vN / (r_m + h)
         wenN = vE / (r_n + h)
         wenU = wenN * (sL / cL)
-        i0 = wenE
-        i1 = om * cL + wenN
-        i2 = om * sL + wenU
-        k1 = i1 + om * cL
-        k2 = i2 + om * sL
-        fn0 = kin[3] + (k1 * vU - k2 * vN)
-        fn1 = kin[4] + (k2 * vE - wenE * vU)
-        fn2 = kin[5] + (wenE * vN - k1 * vE) + g
-        out[i, 0] = wnb[0] + C[0] * i0 + C[3] * i1 + C[6] * i2
-        out[i, 1] = wnb[1] + C[1] * i0 + C[4] * i1 + C[7] * i2
-        out[i, 2] = wnb[2] + C[2] * i0 + C[5] * i1 + C[8] * i2
-        out[i, 3] = C[0] * fn0 + C[3] * fn1 + C[6] * fn2
-        out[i, 4] = C[1] * fn0 + C[4] * fn1 + C[7] * fn2
-        out[i, 5] = C[2] * fn0 + C[5] * fn1 + C[8] * fn2
+        (out[i, 0], out[i, 1], out[i, 2],
+         out[i, 3], out[i, 4], out[i, 5]) = _to_body(C, wnb, kin, om, sL, cL, wenE, wenN, wenU, g)
 
 
 @njit(cache=True, nogil=True, inline="always", error_model="numpy")
