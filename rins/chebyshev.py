@@ -313,6 +313,8 @@ def slow_samples(ks, dt, edges, first, last, p0, p_lo, p_hi, coef, npts, glx, gl
                 tm = ta + 0.5 * (a + b)
                 p = max(first[i] - p0, 0)
                 pl = min(last[i] - p0, P - 1)
+                if p > pl:                    # the selection always holds them
+                    raise ValueError("a breakpoint sample's piece was not fitted")
                 while p < pl and p_lo[p + 1] <= tm:
                     p += 1
                 L = p_hi[p] - p_lo[p]
