@@ -91,16 +91,29 @@ def section_kernel(lib, hours):
         print(f"   ratio rins / C      {r / c:7.2f}   (target <= 1.2)")
 
 
+GNU_TIME = "/usr/bin/time"
+
+
 def _child_run(cmd):
-    """Wall time [s] and peak RSS [MB] of one child process (os.wait4 gives its own rusage)."""
-    t0 = time.perf_counter()
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, cwd=ROOT)
-    _, status, usage = os.wait4(proc.pid, 0)
-    wall = time.perf_counter() - t0
+    """Wall time [s] and peak RSS [MB] of one child process.
+
+    The peak is read by GNU time, which starts the child from its own small process:
+    a child that this process starts directly inherits, in its ru_maxrss, this
+    process's own peak at the exec (subprocess spawns by vfork), so after section 1's
+    arrays it read 339 MB for a run whose own peak is 286 MB. Without GNU time, the
+    child's rusage is used (an upper bound)."""
+    gnu = os.access(GNU_TIME, os.X_OK)
+    with tempfile.NamedTemporaryFile("r", suffix=".rss") as f:
+        full = [GNU_TIME, "-f", "%M", "-o", f.name] + cmd if gnu else cmd
+        t0 = time.perf_counter()
+        proc = subprocess.Popen(full, stdout=subprocess.DEVNULL, cwd=ROOT)
+        _, status, usage = os.wait4(proc.pid, 0)
+        wall = time.perf_counter() - t0
+        rss_kb = float(f.read().split()[-1]) if gnu else usage.ru_maxrss
     proc.returncode = os.waitstatus_to_exitcode(status)
     if proc.returncode:
         raise SystemExit(f"{' '.join(cmd)} failed with status {proc.returncode}")
-    return wall, usage.ru_maxrss / 1024.0
+    return wall, rss_kb / 1024.0
 
 
 def section_end_to_end(exe):
