@@ -224,6 +224,71 @@ def _request_scan(truth, total=1 << 18, k0=50000):
         f"{s}: {c:.0f} ({c / cost[total]:.2f}x)" for s, c in cost.items()))
 
 
+def _point_kernels(truth, n=200000):
+    """ns per point of the body-rate kernels at random times (the fit's nodes are not in
+    time order): body_rates (the generator's) and motion_rates (the quadrature's)."""
+    from rins.motion_imu import body_rates, motion_rates
+    args = truth._body._args
+    t = np.random.default_rng(1).uniform(0.0, truth.vehicle.t_end - 1.0, n)
+    out = np.empty((n, 6))
+    body_rates(t[:8], *args, out[:8])
+    motion_rates(t[:8], 0.0, 0.0, *args, out[:8])
+    cost = []
+    for f, extra in ((body_rates, ()), (motion_rates, (0.0, 0.0))):
+        best = np.inf
+        for _ in range(3):
+            t0 = time.perf_counter()
+            f(t, *extra, *args, out)
+            best = min(best, time.perf_counter() - t0)
+        cost.append(best / n * 1e9)
+    print(f"     point kernels, ns/point: body_rates {cost[0]:.0f}, the quadrature's "
+          f"motion_rates {cost[1]:.0f}")
+
+
+def _thread_scaling(n=2048, reps=60000):
+    """How this machine's two cores share work: speed-up of a scalar, latency-bound loop
+    and of a vectorised one when both run at once in two threads."""
+    from concurrent.futures import ThreadPoolExecutor
+    from numba import njit
+
+    @njit(nogil=True)
+    def scalar(x, reps):
+        s = 0.0
+        for r in range(reps):
+            for i in range(x.shape[0]):
+                s = s * 0.999999 + x[i]
+        return s
+
+    @njit(nogil=True, fastmath=True)
+    def vector(x, y, reps):
+        for r in range(reps):
+            for i in range(x.shape[0]):
+                y[i] = y[i] * 0.999 + x[i] * 1.0001
+        return y[0]
+    rng = np.random.default_rng(2)
+    x = rng.random(n)
+    # apart by an odd number of cache lines: arrays 4 KiB apart alias in the L1 that
+    # the two threads may share
+    pad = np.empty(2 * n + 1000)
+    ys = [pad[:n], pad[n + 520:2 * n + 520]]
+    for y in ys:
+        y[:] = rng.random(n)
+    out = []
+    for f, args in ((scalar, [(x, reps // 4)] * 2), (vector, [(x, ys[0], reps), (x, ys[1], reps)])):
+        f(*args[0][:-1], 1)
+        t0 = time.perf_counter()
+        f(*args[0])
+        one = time.perf_counter() - t0
+        with ThreadPoolExecutor(2) as ex:
+            t0 = time.perf_counter()
+            for fut in [ex.submit(f, *a) for a in args]:
+                fut.result()
+            two = time.perf_counter() - t0
+        out.append(2 * one / two)
+    print(f"     two threads at once, speed-up: scalar latency-bound loop {out[0]:.2f}x, "
+          f"vectorised loop {out[1]:.2f}x")
+
+
 def section_generation():
     """Truth generation vs mechanization throughput, static and ship-motion cases."""
     from rins.motion_imu import MotionIMU
@@ -288,6 +353,8 @@ def section_generation():
             print(f"     on one thread: {n / t1:.3g} samples/s, gen/mech time {t1 / best:.2f}")
             if "dual-axis" in label:
                 _request_scan(one_thread())
+                _point_kernels(fastest)
+                _thread_scaling()
     print("   (target for the moving-vehicle issue: gen/mech time <= 1)")
 
 
