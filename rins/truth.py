@@ -264,7 +264,7 @@ class ChebyshevTruth(QuadratureTruth):
 
 BLOCK = 1 << 18         # samples the general generator computes per request
 READ_AHEAD_MIN = 256    # shorter requests are computed as they come
-PREFETCH_WORKERS = 1    # the caller's thread is busy meanwhile (two were slower: 94 vs 77-84)
+PREFETCH_WORKERS = 1    # the caller's thread navigates meanwhile (two workers were slower)
 _PREFETCH = []
 
 
