@@ -506,7 +506,7 @@ class PiecewiseChebyshev:
         grid_span(self.edges, self.dt, K)
         self.K = K
         self.S_min = max(2 * self.m, 8)           # fewer whole samples: a short interval
-        self.workers = max(1, min(int(workers), os.cpu_count() or 1))
+        self.workers = max(1, min(int(workers), 2, os.cpu_count() or 1))
         self.stats = _new_stats()
         self._plan()
 
