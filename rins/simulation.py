@@ -5,6 +5,7 @@ path (increments, sensor errors, mechanization) runs in numba kernels over
 reused chunk buffers; only output-rate rows are kept, so memory does not grow
 with the run length unless the full-rate IMU data are asked for (``imu_sink``).
 """
+import os
 import time
 from dataclasses import dataclass, field
 
@@ -140,7 +141,7 @@ def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, rea
     if hasattr(truth, "prefetch"):
         # the next block of increments is computed while this one is navigated
         # (tools/bench.py section 5)
-        truth.prefetch = bool(read_ahead)
+        truth.prefetch = bool(read_ahead) and (os.cpu_count() or 1) > 1
     sensors = SensorModel(sc.imu, dt, sc.seed)
     vertical = VERTICAL_MODES[sc.navigation.vertical]
     ref = np.array([sc.site.latitude, sc.site.longitude, sc.site.height])
