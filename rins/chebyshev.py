@@ -62,6 +62,7 @@ NOISE = 2.0 * np.finfo(float).eps
 M_CELL = 16          # coefficients per cell (degree 15 interpolant)
 CELL_OMEGA_L = 1.0   # cell length times omega (converges below TOL with M_CELL, docs/motion.md)
 N_MIN, N_MAX = 12, 96       # points of a piece's fit
+N_STEP = 4           # fits take a multiple of 4 points (one DCT matrix each, packed)
 CELL_MIN = 8         # samples: shorter cells are left to the slow path
 MAX_REFITS = 8
 GL_SLOW = 6          # Gauss-Legendre points per part of a sample on the slow path
@@ -128,20 +129,21 @@ def dct_matrix(n):
 
 @lru_cache(maxsize=None)
 def _dcts():
-    """dct_matrix(n) for every n = 4 i <= N_MAX, packed (i, N_MAX, N_MAX) for the kernels."""
-    D = np.zeros((N_MAX // 4 + 1, N_MAX, N_MAX))
-    for i in range(1, N_MAX // 4 + 1):
-        D[i, :4 * i, :4 * i] = dct_matrix(4 * i)
+    """dct_matrix(n) for every n = N_STEP i <= N_MAX, packed (i, N_MAX, N_MAX) for the
+    kernels."""
+    D = np.zeros((N_MAX // N_STEP + 1, N_MAX, N_MAX))
+    for i in range(1, N_MAX // N_STEP + 1):
+        D[i, :N_STEP * i, :N_STEP * i] = dct_matrix(N_STEP * i)
     D.setflags(write=False)
     return D
 
 
 @lru_cache(maxsize=None)
 def _node_table():
-    """nodes(n) for every n = 4 i <= N_MAX, packed (i, N_MAX) for the kernels."""
-    X = np.zeros((N_MAX // 4 + 1, N_MAX))
-    for i in range(1, N_MAX // 4 + 1):
-        X[i, :4 * i] = nodes(4 * i)
+    """nodes(n) for every n = N_STEP i <= N_MAX, packed (i, N_MAX) for the kernels."""
+    X = np.zeros((N_MAX // N_STEP + 1, N_MAX))
+    for i in range(1, N_MAX // N_STEP + 1):
+        X[i, :N_STEP * i] = nodes(N_STEP * i)
     X.setflags(write=False)
     return X
 
@@ -155,7 +157,7 @@ def node_times(lo, hi, npts, idx, offs, xs, ts):
         n = npts[p]
         half = 0.5 * (hi[p] - lo[p])
         for j in range(n):
-            ts[offs[r] + j] = lo[p] + half * (1.0 + xs[n // 4, j])
+            ts[offs[r] + j] = lo[p] + half * (1.0 + xs[n // N_STEP, j])
 
 
 @lru_cache(maxsize=None)
@@ -425,7 +427,7 @@ def _cell16(QT, b, t):
 @njit(cache=True, nogil=True, error_model="numpy", fastmath={"reassoc", "contract"})
 def fit_pieces(vals, offs, idx, npts, tol, groups, dcts, coef, size, ok):
     """Chebyshev coefficients of pieces idx[r] from their values vals[offs[r]:offs[r+1]]
-    at the first-kind points (dcts[n // 4] = dct_matrix(n)), their group sizes and the
+    at the first-kind points (dcts[n // N_STEP] = dct_matrix(n)), their group sizes and the
     tail test:
     ok[p] = max(|c_{n-2}|, |c_{n-1}|) <= tol[p] size[p] in every channel (or n = N_MAX).
 
@@ -451,7 +453,7 @@ def fit_pieces(vals, offs, idx, npts, tol, groups, dcts, coef, size, ok):
                 mx = max(mx, size[p, ch])
             for ch in range(groups[g, 0], groups[g, 1]):
                 size[p, ch] = mx
-        D = dcts[n // 4]
+        D = dcts[n // N_STEP]
         for k in range(n):
             for ch in range(C):
                 acc = 0.0
@@ -517,8 +519,11 @@ class PiecewiseChebyshev:
 
     def _npts(self, L):
         """Points of the first fit of pieces of lengths L [s]: the measured convergence on
-        the ship case (docs/motion.md), rounded up to a multiple of 4 (fewer batches)."""
-        n = np.ceil((12.0 + 3.2 * self.omega * np.asarray(L)) / 4.0) * 4.0
+        the ship case (docs/motion.md), rounded up to a multiple of N_STEP. (Rounding to
+        2 saved 11 % of the evaluations on the dual-axis voyage but took the 1 h voyage
+        out of the 5e-14 + eps omega t bound against the quadrature late in the hour:
+        the extra points are margin the tail test alone does not give.)"""
+        n = np.ceil((12.0 + 3.2 * self.omega * np.asarray(L)) / N_STEP) * N_STEP
         return np.clip(n, N_MIN, N_MAX).astype(np.int64)
 
     def _plan(self):
@@ -593,7 +598,7 @@ class PiecewiseChebyshev:
             todo = todo[~ok[todo]]
             if todo.shape[0] == 0:
                 break
-            npts[todo] = np.minimum(N_MAX, 4 * np.ceil(1.25 * npts[todo] / 4)).astype(np.int64)
+            npts[todo] = np.minimum(N_MAX, N_STEP * np.ceil(1.25 * npts[todo] / N_STEP)).astype(np.int64)
             stats["refits"] += todo.shape[0]
         stats["pieces"] += P
         return coef, size
