@@ -349,8 +349,11 @@ def section_generation():
                 tr = build_truth(sc)[0]
                 tr.integrator.workers = 1
                 return tr
-            t1, _ = _generate(one_thread, n, repeats=3)
-            print(f"     on one thread: {n / t1:.3g} samples/s, gen/mech time {t1 / best:.2f}")
+            t1, fast1 = _generate(one_thread, n, repeats=3)
+            parts = ", ".join(f"{k} {v / n * 1e9:.0f}"
+                              for k, v in fast1.integrator.stats["seconds"].items())
+            print(f"     on one thread: {n / t1:.3g} samples/s, gen/mech time {t1 / best:.2f};"
+                  f" stages, ns/sample: {parts}")
             if "dual-axis" in label:
                 _request_scan(one_thread())
                 _point_kernels(fastest)
