@@ -123,7 +123,8 @@ def build_truth(sc):
     return ChebyshevTruth(vehicle, mech, sc.dt, sc.duration, seed=sc.seed), earth
 
 
-def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, read_ahead=True):
+def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, read_ahead=True,
+             threads=2):
     """Run scenario ``sc`` (a ``rins.scenario.Scenario``) and return a ``Result``.
 
     chunk_size: samples per kernel call (results do not depend on it);
@@ -131,13 +132,18 @@ def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, rea
     ``(k_first, dtheta_true, dv_true, dtheta, dv)`` receiving every chunk of
     full-rate increments (rad, m/s, IMU frame), sample 0 covering (-dt, 0];
     read_ahead: let the general truth generator compute its next block of increments
-    in a background thread while this one is navigated (same results to ~1e-17).
+    in a background thread while this one is navigated (same results to ~1e-17);
+    threads: 1 or 2, the threads the general generator shares a block over. A run
+    takes up to three threads (two, plus the read-ahead's); with one run per core
+    (Monte Carlo, sweeps) pass threads=1, read_ahead=False.
     """
     timing = {}
     t_start = time.perf_counter()
     dt = sc.dt
     n_steps, every = sc.n_steps, sc.output_every
     truth, earth = build_truth(sc)
+    if hasattr(truth, "integrator"):
+        truth.integrator.workers = max(1, min(int(threads), 2, os.cpu_count() or 1))
     if hasattr(truth, "prefetch"):
         # the next block of increments is computed while this one is navigated
         # (tools/bench.py section 5)

@@ -49,6 +49,16 @@ def test_results_do_not_depend_on_chunk_size_or_path():
     assert sink_rows[0] == 0 and sink_rows[1] == 1
 
 
+def test_moving_run_does_not_depend_on_threads_or_read_ahead():
+    sc = load_scenario(SCENARIOS / "ship-dual-axis.yaml", ["duration=15 min"])
+    ref = simulate(sc, chunk_size=20000)              # blocks of 13 chunks, read ahead
+    one = simulate(sc, chunk_size=20000, threads=1, read_ahead=False)
+    for g in ("phi", "dv", "dlat", "dlon", "dh"):
+        scale = np.abs(ref.error[g]).max()
+        assert scale > 0, g
+        assert np.abs(one.error[g] - ref.error[g]).max() <= 1e-9 * scale, g
+
+
 def test_noise_has_the_configured_density():
     sc = load_scenario(SCENARIOS / "exact-level.yaml", ["duration=10 min", "output.imu=true",
                                                          "imu.gyro.arw=0.1 deg/sqrt(h)",
