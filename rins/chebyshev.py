@@ -30,7 +30,8 @@ Approximation Practice, ch. 8). Per interval:
    Gauss-Legendre (exact for these degrees), Q_i0 = dt exactly. One numba kernel per
    shape (``integrate_cells``) applies it, channel by channel into contiguous rows of
    a channel-major output, with the last four coefficients left out where their sum
-   is within the tolerance (most cells: 72 instead of 96 multiply-adds per sample).
+   is within the tolerance (91-98 % of the cell channels on the ship voyage: 12 instead
+   of 16 multiply-adds per sample and channel).
 
 A sample that contains a breakpoint, and every sample of an interval too short for a
 piece, is integrated part by part (each part in its own interval, the widths adding up
@@ -71,7 +72,7 @@ PARALLEL_MIN = 4096  # samples: shorter requests run in one thread
 
 
 def _new_stats():
-    return {"evaluations": 0, "pieces": 0, "cells": 0, "refits": 0, "slow": 0,
+    return {"evaluations": 0, "pieces": 0, "cells": 0, "cells12": 0, "refits": 0, "slow": 0,
             "seconds": {"rates": 0.0, "fit": 0.0, "cells": 0.0, "slow": 0.0}}
 
 
@@ -343,7 +344,7 @@ def integrate_cells(Y, m, ks, starts, QT, tol, size, k_lo, k_hi, k_base, out, ba
     last cell may overlap its neighbour and then overwrites it); QT (m, Mc): the cell
     integral matrix, transposed. A piece one of whose cells has its last two
     coefficients above tol[r] size[r, ch] is marked bad[r] and not written. Returns
-    the number of bad pieces.
+    the number of bad pieces and of the cell channels evaluated with 12 coefficients.
 
     For m = 16 the coefficients are held in registers and each sum is a fixed tree
     over a whole cell, written to a contiguous row: a loop that vectorises (with the
@@ -354,6 +355,7 @@ def integrate_cells(Y, m, ks, starts, QT, tol, size, k_lo, k_hi, k_base, out, ba
     Mc = QT.shape[1]
     tmp = np.empty(Mc)
     nbad = 0
+    n12 = 0
     for r in range(ks.shape[0]):
         for j in range(J):
             for ch in range(C):
@@ -382,6 +384,7 @@ def integrate_cells(Y, m, ks, starts, QT, tol, size, k_lo, k_hi, k_base, out, ba
                     b = Y[r0:r0 + 16, col]
                     if abs(b[12]) + abs(b[13]) + abs(b[14]) + abs(b[15]) <= tol[r] * size[r, ch]:
                         _cell12(QT, b, t)
+                        n12 += 1
                     else:
                         _cell16(QT, b, t)
                 else:
@@ -393,7 +396,7 @@ def integrate_cells(Y, m, ks, starts, QT, tol, size, k_lo, k_hi, k_base, out, ba
                 if not whole:
                     for i in range(i0, i1):
                         out[ch, k0 - k_base + i] = tmp[i]
-    return nbad
+    return nbad, n12
 
 
 @njit(cache=True, nogil=True, inline="always", error_model="numpy", fastmath={"contract"})
@@ -481,7 +484,8 @@ class PiecewiseChebyshev:
     must be safe to call from two threads at once (the numba kernels are: pure,
     nogil). Results do not depend on workers or on the chunking beyond rounding
     (~1e-17 relative: BLAS sums in an order set by the matrix shapes).
-    ``stats`` counts evaluations of g, pieces, cells, refits and slow-path samples, and
+    ``stats`` counts evaluations of g, pieces, cells (and ``cells12``, the cell channels
+    evaluated with 12 coefficients), refits and slow-path samples, and
     the time of each stage summed over the threads (``stats["seconds"]``: rates =
     evaluating g, fit = the rest of the fits and planning, cells, slow), which
     ``tools/bench.py`` prints.
@@ -670,9 +674,10 @@ class PiecewiseChebyshev:
                 Y = E @ X                                                      # (J m, p C)
                 bad = np.zeros(sel.shape[0], dtype=np.bool_)
                 st = cell_starts(S, mc)
-                nbad = integrate_cells(Y, m, ks[sel], st, cell_matrix_t(mc, m, dt), tol[sel],
-                                       size[sel], k0, k1, k_base, out, bad)
+                nbad, n12 = integrate_cells(Y, m, ks[sel], st, cell_matrix_t(mc, m, dt),
+                                            tol[sel], size[sel], k0, k1, k_base, out, bad)
                 stats["cells"] += st.shape[0] * (sel.shape[0] - nbad)
+                stats["cells12"] += n12
                 if nbad:
                     if mc // 2 >= CELL_MIN:
                         redo.append(sel[bad])

@@ -343,7 +343,9 @@ def section_generation():
             parts = ", ".join(f"{k} {v / n * 1e9:.0f}" for k, v in st["seconds"].items())
             print(f"     stages, ns/sample, both threads: {parts}; mechanization "
                   f"{best / n * 1e9:.0f}; {st['evaluations'] / n * 100:.2f} evaluations of "
-                  f"the rates per second of motion")
+                  f"the rates per second of motion; "
+                  f"{st['cells12'] / max(1, st['cells'] * fastest.integrator.C):.0%} of the "
+                  f"cell channels with 12 coefficients")
 
             def one_thread():
                 tr = build_truth(sc)[0]
