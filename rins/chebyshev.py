@@ -627,7 +627,7 @@ class PiecewiseChebyshev:
                              f"[{self.edges[0]}, {self.edges[-1]}] s")
         if not out.flags.c_contiguous:           # the kernels write whole rows
             y = np.empty(out.shape)
-            self.integrals(k_first, y)
+            self.integrals(k_first, y, workers=workers)
             out[...] = y
             return
         w = self.workers if workers is None else workers

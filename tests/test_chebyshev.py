@@ -110,6 +110,9 @@ def test_two_threads_give_the_one_thread_result():
     assert np.abs(a - b).max() <= 1e-16 * np.abs(a).max() * 10
     ref = np.array(exact(30, 5000, 0.01)).T
     assert np.all(np.abs(b - ref).max(1) <= REL * np.abs(ref).max(1))
+    # both evaluations of a cell were checked: 12 coefficients where the last four are
+    # within the tolerance, all 16 elsewhere
+    assert 0 < one.stats["cells12"] < 3 * one.stats["cells"]
 
 
 def test_samples_outside_the_span_are_refused():
