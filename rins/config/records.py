@@ -241,6 +241,8 @@ class Scenario(_Record):
     navigation: Navigation
     output: Output
     seed: int
+    aiding: object = None       # rins.config.records.Aiding (the aiding block), or None
+    sweep: object = None        # the sweep block (rins.config.sweep), or None
     text: str = field(default="", compare=False, repr=False)
     source: str = field(default="<string>", compare=False)
 

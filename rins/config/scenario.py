@@ -276,6 +276,8 @@ def _build(raw, source):
         r.fail("output.rate", "a frequency > 0 such as '1 Hz'")
     output = Output(out_rate, r("output.imu"))
     seed = r("seed")
+    aiding = None       # the aiding block (issue 12), read here
+    sweep = None        # the sweep block (issue 13), read here
 
     # whole numbers of samples and of output intervals: the runner steps in integers
     samples = duration * imu_rate
@@ -309,7 +311,8 @@ def _build(raw, source):
     _check_rates(r, 1.0 / imu_rate, scheme, trajectory, sensors)
     navigation = Navigation(vertical, initial, algorithm, n_sub, midpoint, lever_comp)
     return Scenario(name, duration, imu_rate, Earth(model, radius, gravity), site, attitude,
-                    turntable, trajectory, imu, navigation, output, seed, text, source)
+                    turntable, trajectory, imu, navigation, output, seed, aiding=aiding,
+                    sweep=sweep, text=text, source=source)
 
 
 def _read_imu(r):
