@@ -67,6 +67,40 @@ def build_parser():
     a.add_argument("--duration", default=None, metavar="TIME",
                    help="length of the stationary record (default: the scenario's duration)")
 
+    sw = sub.add_parser("sweep", help="Monte Carlo runs and parameter sweeps into SWEEP.h5 "
+                                      "(the scenario's sweep block; docs/sweep.md)")
+    _add_scenario_args(sw)
+    sw.add_argument("-o", "--output", help="SWEEP.h5 (default results/<name>-sweep.h5)")
+    sw.add_argument("--workers", type=int, default=None, metavar="N",
+                    help="local processes (default: the cores; 1 runs in this process)")
+    sw.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                    help="run on an existing dask.distributed cluster instead")
+    sw.add_argument("--series", action="store_true",
+                    help="also store each run's error series (/runs/<run>/error)")
+    sw.add_argument("--force", action="store_true", help="overwrite an existing output "
+                                                         "(and discard another sweep's journal)")
+    sw.add_argument("--summary", action="store_true",
+                    help="with a SWEEP.h5 in place of the scenario: print its statistics")
+    sw.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")
+
+    from .filter.command import add_parser as add_filter_parser
+    add_filter_parser(sub)
+
+    mz = sub.add_parser("mechanize", help="navigate a recorded IMU stream (rins.mechanize)")
+    mz.add_argument("record", help="a rins dataset with /imu, a gnss-ins-sim or PSINS folder, "
+                                   "or a CSV (docs/motion.md)")
+    mz.add_argument("-o", "--output", required=True, help="HDF5 file (the layout of rins run)")
+    mz.add_argument("--scenario", default=None, help="scenario whose navigation block is used")
+    mz.add_argument("--set", dest="overrides", action="append", default=[],
+                    metavar="KEY=VALUE", help="override a scenario key (repeatable)")
+    mz.add_argument("--init", action="append", default=[], metavar="KEY=VALUE",
+                    help="initial lat, lon, h, heading, pitch, roll, vE, vN, vU, e.g. "
+                         "--init 'heading=10 deg' (repeatable; default: the reference)")
+    mz.add_argument("--layout", choices=("rins", "gnss-ins-sim", "psins", "csv", "hdf5"),
+                    default=None, help="the record's layout (default: detected)")
+    mz.add_argument("--force", action="store_true", help="overwrite an existing output file")
+    mz.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")
+
     pl = sub.add_parser("plot", help="figures of a dataset's errors and turntable angles")
     pl.add_argument("dataset", help="HDF5 dataset written by rins run")
     pl.add_argument("-o", "--output", help="report file: .png, .pdf, .svg or .html "
@@ -87,6 +121,16 @@ def cmd_plot(args):
         return _fail(str(e))
     print(f"wrote {path}")
     return 0
+
+
+def cmd_sweep(args):
+    from .sweep.cli import cmd_sweep as sweep
+    return sweep(args)
+
+
+def _cmd_filter(args):
+    from .filter.command import cmd_filter
+    return cmd_filter(args)
 
 
 def _fail(msg):
@@ -180,7 +224,8 @@ def cmd_run(args):
             result = simulate(sc, chunk_size=args.chunk or DEFAULT_CHUNK,
                               progress=not args.quiet,
                               imu_sink=guard.wrap(writer.imu_sink) if store_imu else None,
-                              sink=guard.wrap(writer.sink))
+                              sink=guard.wrap(writer.sink),
+                              aiding_sink=guard.wrap(writer.aiding_sink))
             warning = check_result(result)
             with guard.protected():
                 writer.finish()
@@ -210,6 +255,9 @@ def cmd_run(args):
         print(f"rins: warning: {warning}", file=sys.stderr)
     if not args.quiet:
         print(format_summary(result))
+        if sc.trajectory.file:
+            from .truth.logged import format_residual
+            print(format_residual(sc.trajectory.file, dict(sc.trajectory.residual)))
         print(f"wrote {out}")
     return 0
 
@@ -322,6 +370,11 @@ def _drop_stdout():
         pass
 
 
+def _cmd_mechanize(args):
+    from .mechanize import cmd_mechanize
+    return cmd_mechanize(args)
+
+
 def _dispatch(argv, guard):
     from .exceptions import ScenarioError
     try:
@@ -329,7 +382,8 @@ def _dispatch(argv, guard):
     except _UsageError as e:
         return _fail(str(e))
     handler = {"run": cmd_run, "theory": cmd_theory, "validate": cmd_validate,
-               "allan": cmd_allan, "plot": cmd_plot}[args.command]
+               "allan": cmd_allan, "plot": cmd_plot, "sweep": cmd_sweep,
+               "filter": _cmd_filter, "mechanize": _cmd_mechanize}[args.command]
     args.guard = guard
     try:
         return handler(args)

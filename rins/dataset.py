@@ -135,6 +135,14 @@ class DatasetFormatError(ValueError):
     line naming the file and the attribute or path."""
 
 
+def share(tmp):
+    """Give the temporary file ``tmp`` the permissions a new file gets under the umask
+    (mkstemp's 0600 would survive the rename that publishes it)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)
+
+
 def check_writable(path, force=False):
     """Raise OutputExists if ``path`` exists and not ``force``; create parent folders."""
     path = Path(path)
@@ -149,6 +157,19 @@ def _label(ds, meta):
     ds.attrs["frame"] = frame
     ds.attrs["description"] = desc
     return ds
+
+
+def _attach_labels(g, ds, dim, scales):
+    """Attach the label coordinate ``dim`` (LABEL_DIMS) of group ``g`` to the second axis
+    of ``ds``, creating it on first use (``scales``: those made so far, by name)."""
+    if dim not in scales:
+        labels, frame, desc = LABEL_DIMS[dim]
+        lab = g.create_dataset(dim, data=np.array(labels, dtype=object),
+                               dtype=h5py.string_dtype(), track_times=False)
+        _label(lab, ("1", frame, desc))
+        lab.make_scale(dim)
+        scales[dim] = lab
+    ds.dims[1].attach_scale(scales[dim])
 
 
 def encode_chunk(rows, chunk_shape, level=DEFLATE_LEVEL):
@@ -370,6 +391,9 @@ class DatasetWriter:
         a["seed"] = int(sc.seed)
         a["scenario"] = sc.text
         a["conventions"] = CONVENTIONS
+        # a logged trajectory (trajectory.file): the smoothed path against the log, SI
+        for k, v in sc.trajectory.residual:
+            a[f"trajectory_residual_{k}"] = v
         self._datasets = []
         n_out = sc.n_out
         groups = [("truth", STATE_NAMES, _STATE_META), ("nav", STATE_NAMES, _STATE_META),
@@ -388,16 +412,53 @@ class DatasetWriter:
                 ds = self._new(g, name, n, tail, meta[name])
                 ds.dims[0].attach_scale(t)
                 if dim is not None:
-                    if dim not in scales:
-                        labels, frame, desc = LABEL_DIMS[dim]
-                        s = g.create_dataset(dim, data=np.array(labels, dtype=object),
-                                             dtype=h5py.string_dtype(), track_times=False)
-                        _label(s, ("1", frame, desc))
-                        s.make_scale(dim)
-                        scales[dim] = s
-                    ds.dims[1].attach_scale(scales[dim])
+                    _attach_labels(g, ds, dim, scales)
                 self._datasets.append(((gname, name), ds))
             self._datasets.append(((gname, "t"), t))
+        if sc.aiding is not None:
+            self._aiding_layout(sc.aiding)
+
+    def _aiding_layout(self, aiding):
+        """/aiding/<sensor>: t and the values, grown as the streams come (their lengths
+        are known only once outages and standstill are applied); the sensor's errors as
+        attributes, each with its units in ``<name>_units``."""
+        from .aiding import NOISE_ATTRS, STREAM_META
+        top = self._f.create_group("aiding", track_order=False)
+        self._aiding = {}
+        for sensor in aiding.sensors:
+            g = top.create_group(sensor, track_order=False)
+            cfg = aiding[sensor]
+            for name, units in NOISE_ATTRS[sensor].items():
+                g.attrs[name] = np.asarray(getattr(cfg, name), dtype=float)
+                g.attrs[name + "_units"] = units
+            t = g.create_dataset("t", shape=(0,), maxshape=(None,), dtype="<f8",
+                                 chunks=(CHUNK_ROWS,), shuffle=True, compression="gzip",
+                                 compression_opts=DEFLATE_LEVEL, track_times=False)
+            _label(t, ("s", "-", f"{sensor} measurement times (IMU sample times)"))
+            t.make_scale("t")
+            cols = {"t": t}
+            for name, meta in STREAM_META[sensor].items():
+                tail = (3,) if name == "v_n" else ()
+                ds = g.create_dataset(name, shape=(0,) + tail, maxshape=(None,) + tail,
+                                      dtype="<f8", chunks=(CHUNK_ROWS,) + tail, shuffle=True,
+                                      compression="gzip", compression_opts=DEFLATE_LEVEL,
+                                      track_times=False)
+                _label(ds, meta)
+                ds.dims[0].attach_scale(t)
+                if tail:
+                    _attach_labels(g, ds, "enu", {})
+                cols[name] = ds
+            self._aiding[sensor] = cols
+
+    def aiding_sink(self, sensor, block):
+        """Append one block of an aiding stream (``rins.aiding.streams``) to
+        /aiding/<sensor> (in the caller's thread: the streams are small)."""
+        cols = self._aiding[sensor]
+        n0 = cols["t"].shape[0]
+        m = block["t"].shape[0]
+        for name, ds in cols.items():
+            ds.resize(n0 + m, axis=0)
+            ds[n0:n0 + m] = block[name]
 
     @staticmethod
     def _new(g, name, n, tail, meta):
@@ -429,8 +490,29 @@ class DatasetWriter:
         for name, a in zip(IMU_NAMES, (dtheta_true, dv_true, dtheta, dv)):
             cols["imu", name].append(a)
 
+    def add_group(self, gname, t, series):
+        """A further output-rate group written whole (e.g. ``rins filter``'s /sigma): t
+        [s] as its dimension scale and ``series`` {name: (array (N,) or (N, k), (units,
+        frame, description), label dimension or None)}, chunked and compressed as the
+        other groups."""
+        g = self._f.create_group(gname, track_order=False)
+        n = t.shape[0]
+        ts = self._new(g, "t", n, (), _STATE_META["t"])
+        ts[:] = t
+        ts.make_scale("t")
+        scales = {}
+        for name, (a, meta, dim) in series.items():
+            a = np.asarray(a, dtype=float)
+            ds = self._new(g, name, n, a.shape[1:], meta)
+            ds[:] = a
+            ds.dims[0].attach_scale(ts)
+            if dim is not None:
+                _attach_labels(g, ds, dim, scales)
+        return g
+
     def write_result(self, result):
-        """Store the output-rate groups /truth, /nav and /error of a whole ``Result``."""
+        """Store the output-rate groups /truth, /nav and /error of a whole ``Result``
+        (and its aiding streams)."""
         from .simulation import OutputBlock
         if result.rows is not None:
             raise ValueError("this Result holds only the summary rows of a streamed run; "
@@ -440,6 +522,8 @@ class DatasetWriter:
             self.sink(OutputBlock(a, result.t[s], {k: v[s] for k, v in result.truth.items()},
                                   {k: v[s] for k, v in result.nav.items()},
                                   {k: v[s] for k, v in result.error.items()}))
+        for sensor, block in (result.aiding or {}).items():
+            self.aiding_sink(sensor, block)
 
     def finish(self):
         """Store what is buffered and wait for the writer thread; raise if a dataset is
@@ -493,9 +577,7 @@ class DatasetWriter:
         try:
             if self.path.exists() and not self.force:   # appeared while we ran
                 raise OutputExists(f"output '{self.path}' appeared during the run; not replaced")
-            umask = os.umask(0)
-            os.umask(umask)
-            os.chmod(self._tmp, 0o666 & ~umask)        # mkstemp's 0600 would survive the rename
+            share(self._tmp)
             if self.before_commit is not None:
                 self.before_commit()                    # e.g. a signal received meanwhile
         except BaseException:
@@ -537,6 +619,18 @@ def read_dataset(path, groups=None):
         for gname in f:
             if groups is not None and gname not in groups:
                 continue
-            g = f[gname]
-            out[gname] = {k: g[k][()] for k in g if k not in LABEL_DIMS}
+            out[gname] = _read_group(f[gname])
+    return out
+
+
+def _read_group(g):
+    """{name: array} of a group, subgroups (/aiding/<sensor>) as nested dicts with their
+    attributes under 'attrs'; label coordinates left out."""
+    out = {}
+    for k in g:
+        if isinstance(g[k], h5py.Group):
+            out[k] = _read_group(g[k])
+            out[k]["attrs"] = dict(g[k].attrs)
+        elif k not in LABEL_DIMS:
+            out[k] = g[k][()]
     return out

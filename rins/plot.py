@@ -1,5 +1,8 @@
 """The figures a navigation engineer looks at first, from a rins dataset (``rins plot``).
 
+A SWEEP.h5 (``rins sweep``) gets the figures of ``rins.sweep.plot`` instead: errors
+against the swept key with Monte Carlo bands, or over time, or histograms.
+
 One page of six panels over time [h], units on every axis:
 
 1. position error on the ground: north, east and horizontal [m] (nmi on the right);
@@ -35,9 +38,6 @@ def _series(path):
     with f:
         for g in ("error", "truth"):
             if g not in f:
-                if "summary" in f:
-                    raise ValueError(f"dataset '{path}' is a sweep file (/summary); its plots "
-                                     "come with rins sweep")
                 raise ValueError(f"dataset '{path}' has no /{g}: not a rins run dataset")
         e, tr = f["error"], f["truth"]
         out = {k: e[k][()] for k in ("t", "phi", "dv", "dh", "euler", "north", "east",
@@ -48,7 +48,12 @@ def _series(path):
 
 
 def figure(path):
-    """The matplotlib Figure of dataset ``path`` (module docstring)."""
+    """The matplotlib Figure of dataset ``path`` (module docstring), or of a SWEEP.h5
+    (its format attribute; ``rins.sweep.plot``)."""
+    from .sweep.output import is_sweep_file
+    if is_sweep_file(path):
+        from .sweep.plot import figure as sweep_figure
+        return sweep_figure(path)
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -98,6 +103,7 @@ def write_report(dataset, out, force=False):
     ValueError (one line) for a bad suffix or an existing ``out`` without ``force``."""
     import os
     import tempfile
+    from .dataset import share
     out = Path(out)
     if out.suffix.lower() not in SUFFIXES:
         raise ValueError(f"-o: got '{out}', expected a file ending in {', '.join(SUFFIXES)}")
@@ -121,9 +127,7 @@ def write_report(dataset, out, force=False):
                          "</body></html>\n").encode())
             else:
                 fig.savefig(f, format=out.suffix.lower()[1:], dpi=110)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
+        share(tmp)
         os.replace(tmp, out)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import earth as _earth
+from . import warmup
+from .aiding import streams as aiding_streams
 from .core.fused import FUSED_BLOCK, fused_chunk
 from .core.strapdown import STATE_SIZE, VERTICAL_MODES, mechanize
 from .core.strapdown_nsample import mechanize_nsample
@@ -60,6 +62,8 @@ class Result:
     sink, the indices of the few rows kept (``rins.report`` reads them as it reads a
     whole run): the first and the last, the row of each error column's peak |.| and
     the first non-finite row of every column. n_rows: the run's number of output rows.
+    aiding: {sensor: {"t": ..., value name: ...}} the aiding streams (``rins.aiding``) of a
+    run without an aiding sink, else None.
     """
     scenario: object
     t: np.ndarray
@@ -69,6 +73,7 @@ class Result:
     timing: dict = field(default_factory=dict)
     rows: np.ndarray = None
     n_rows: int = None
+    aiding: dict = None
 
     def __post_init__(self):
         if self.n_rows is None:
@@ -81,7 +86,14 @@ def build_truth(sc):
     ideal mechanism), else the point rates integrated by piecewise Chebyshev
     antiderivatives (the Gauss-Legendre reference of the tests is its check)."""
     earth = _earth.from_scenario(sc.earth)
-    if sc.trajectory.moving:
+    if sc.trajectory.file:
+        # imported here: the spline's scipy.interpolate costs ~0.5 s of start-up elsewhere
+        from .io.trajectory_file import read_trajectory
+        from .truth.logged import LoggedVehicle
+        vehicle = LoggedVehicle(read_trajectory(sc.trajectory.file, sc.trajectory.frame,
+                                                jumps=not sc.trajectory.smoothing),
+                                earth, margin=2.0 * sc.dt, smoothing=sc.trajectory.smoothing)
+    elif sc.trajectory.moving:
         vehicle = MovingVehicle(sc.trajectory.description(sc.site, sc.attitude), earth=earth,
                                 t_begin=-1.0, t_end=sc.duration)
     else:
@@ -94,7 +106,7 @@ def build_truth(sc):
 
 
 def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, read_ahead=True,
-             threads=2, sink=None):
+             threads=2, sink=None, aiding_sink=None):
     """Run scenario ``sc`` (a ``rins.config.Scenario``) and return a ``Result``.
 
     chunk_size: samples per kernel call (results do not depend on it);
@@ -110,21 +122,28 @@ def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, rea
     the run makes them (``rins.dataset.DatasetWriter.sink``); the ``Result`` then holds
     only the rows its summary needs (``Result.rows``), so that memory does not depend
     on the number of output rows. The rows are the same bits either way.
+    aiding_sink: optional callable ``(sensor, block)`` receiving the aiding streams of
+    ``sc.aiding`` (``rins.aiding.streams``) after the run; without it they are gathered
+    into ``Result.aiding``.
     """
     timing = {}
     t_start = time.perf_counter()
+    # a cold numba cache: the kernels that do not depend on the vehicle compile meanwhile
+    # in a helper process (rins.warmup; a warm cache starts nothing)
+    helper = warmup.start(sc)
     dt = sc.dt
     n_steps, every = sc.n_steps, sc.output_every
     truth, earth = build_truth(sc)
     truth.configure(threads=threads, read_ahead=read_ahead)
     sensors = SensorModel(sc.imu, dt, sc.seed)
-    vertical = VERTICAL_MODES[sc.navigation.vertical]
+    baro = BaroFeed(sc, truth, earth) if sc.navigation.vertical == "baro" else None
+    vertical = VERTICAL_MODES[sc.navigation.vertical if baro is None else "free"]
     ref = np.array([sc.site.latitude, sc.site.longitude, sc.site.height])
     nav_cfg = sc.navigation
     nsub = nav_cfg.samples
     general = nav_cfg.algorithm != "previous_sample" or nav_cfg.midpoint
-    family = FAMILIES["ignagni" if nav_cfg.algorithm == "ignagni" else "previous"]
-    fast = truth.closed_form is not None and not general and imu_sink is None
+    fast = (truth.closed_form is not None and not general and imu_sink is None
+            and baro is None)
     compensate = nav_cfg.lever_arm_compensation
 
     truth0 = truth.states(np.zeros(1))
@@ -140,13 +159,13 @@ def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, rea
     # sample 0, (-dt, 0], only primes the two-sample algorithms
     truth.increments(0, th[:1], dv[:1])
     sensors.corrupt(th[:1], dv[:1], mth[:1], mdv[:1])
-    if imu_sink is not None:
-        imu_sink(0, th[:1], dv[:1], mth[:1], mdv[:1])
     lever0 = truth.lever_arm_increments(0, 1) if compensate else None
     if lever0 is not None:
         mdv[:1] -= lever0
-    prev = np.concatenate([mth[0], mdv[0]])
-    hist = new_hist(state, mth[0], mdv[0])
+    if imu_sink is not None:        # as every later sample: after the compensation
+        imu_sink(0, th[:1], dv[:1], mth[:1], mdv[:1])
+    nav = Navigator(sc, earth, ref, state, mth[0], mdv[0], baro)
+    prev = nav.prev
     out = np.empty((m // every + 1, STATE_SIZE))
     post.reserve(out.shape[0])
     post.add(state[None])
@@ -180,16 +199,12 @@ def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, rea
                     mdv[:c] -= lever
             if imu_sink is not None:
                 imu_sink(k, th[:c], dv[:c], mth[:c], mdv[:c])
-            if general:
-                r = mechanize_nsample(mth[:c], mdv[:c], dt, earth, ref, vertical, state, hist,
-                                      k, every, out, nsub, family, int(nav_cfg.midpoint))
-            else:
-                r = mechanize(mth[:c], mdv[:c], dt, earth, ref, vertical, state, prev, k, every,
-                              out)
+            r = nav.run(mth[:c], mdv[:c], k, out)
         post.add(out[:r])
         k += c
         bar.update(c)
     bar.close()
+    warmup.stop(helper)
 
     post.finish()
     # the full-rate loop's own time, without the output blocks done within it
@@ -197,8 +212,92 @@ def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, rea
     timing["errors"] = post.seconds
     if sink is not None:
         timing["output"] = post.sink_seconds
-    return post.result(timing)
+    t_aid = time.perf_counter()
+    # after the run: the aiding streams read only the vehicle, never the random streams
+    # of the run, so the run's rows are the same bits with or without them
+    gathered = {}
+    for sensor, block in aiding_streams(sc, truth.vehicle, earth):
+        if aiding_sink is not None:
+            aiding_sink(sensor, block)
+        else:
+            gathered.setdefault(sensor, []).append(block)
+    timing["aiding"] = time.perf_counter() - t_aid
+    result = post.result(timing)
+    if sc.aiding is not None and aiding_sink is None:
+        result.aiding = {s: {k: np.concatenate([b[k] for b in blocks]) for k in blocks[0]}
+                         for s, blocks in gathered.items()}
+    return result
 
+
+
+class Navigator:
+    """The mechanization of a run over chunks of measured increments, as ``simulate``
+    (and ``rins mechanize``) call it: the scenario's algorithm (previous-sample or
+    N-sample kernel), its carried state (``state``, updated in place; ``prev``/``hist``
+    primed by sample 0's increments dtheta0, dv0) and, with ``navigation.vertical:
+    baro``, the baro loop (a ``BaroFeed``) applied at each baro epoch."""
+
+    def __init__(self, sc, earth, ref, state, dtheta0, dv0, baro=None):
+        nav = sc.navigation
+        self.dt, self.earth, self.ref, self.state = sc.dt, earth, ref, state
+        self.every, self.nsub = sc.output_every, nav.samples
+        self.general = nav.algorithm != "previous_sample" or nav.midpoint
+        self.family = FAMILIES["ignagni" if nav.algorithm == "ignagni" else "previous"]
+        self.midpoint = int(nav.midpoint)
+        self.baro = baro
+        # the baro loop works on the free channel between its epochs
+        self.vertical = VERTICAL_MODES[nav.vertical if baro is None else "free"]
+        self.prev = np.concatenate([dtheta0, dv0])
+        self.hist = new_hist(state, dtheta0, dv0)
+
+    def run(self, dtheta, dv, k, out):
+        """Navigate samples k .. k + n - 1 (dtheta, dv (n, 3)); the output rows go into
+        ``out`` (as the kernels write them); returns their number."""
+        n, r = dtheta.shape[0], 0
+        baro, state = self.baro, self.state
+        for a, b in (baro.pieces(k, n) if baro is not None else ((0, n),)):
+            if self.general:
+                r += mechanize_nsample(dtheta[a:b], dv[a:b], self.dt, self.earth, self.ref,
+                                       self.vertical, state, self.hist, k + a, self.every,
+                                       out[r:], self.nsub, self.family, self.midpoint)
+            else:
+                r += mechanize(dtheta[a:b], dv[a:b], self.dt, self.earth, self.ref,
+                               self.vertical, state, self.prev, k + a, self.every, out[r:])
+            if baro is not None and baro.after(k + b - 1, state, self.hist) and \
+                    (k + b - 1) % self.every == 0:
+                out[r - 1] = state      # the row at a baro epoch: after its feedback
+        return r
+
+
+class BaroFeed:
+    """The baro stream of ``sc.aiding.baro`` (the same draws as its /aiding/baro) fed into
+    the vertical channel's loop (``rins.nav.baro.BaroLoop``) at each baro epoch."""
+
+    def __init__(self, sc, truth, earth):
+        from .nav.baro import BaroLoop
+        cfg = sc.aiding.baro
+        blocks = [b for s, b in aiding_streams(sc, truth.vehicle, earth) if s == "baro"]
+        self.h = np.concatenate([b["h"] for b in blocks])
+        self.every = round(sc.imu_rate / cfg.rate)      # IMU samples per baro epoch
+        self.loop = BaroLoop(earth, sc.site.latitude, sc.site.height,
+                             sc.navigation.baro_time_constant, 1.0 / cfg.rate)
+
+    def pieces(self, k, c):
+        """(a, b) slices of the chunk of samples k .. k + c - 1 that end at baro epochs."""
+        e = self.every
+        cuts = list(range(e - (k % e) if k % e else 0, c, e))
+        bounds = [0] + [j + 1 for j in cuts if j + 1 < c] + [c]
+        return list(zip(bounds[:-1], bounds[1:]))
+
+    def after(self, k_last, state, hist):
+        """After the mechanization reached sample k_last: the loop's feedback if it is a
+        baro epoch (epoch j at sample j * every, j >= 1); True if it was."""
+        if k_last % self.every == 0 and k_last > 0:
+            j = k_last // self.every - 1
+            if j < self.h.shape[0]:
+                self.loop.correct(state, self.h[j], hist)
+                return True
+        return False
 
 
 class _OutputRows:

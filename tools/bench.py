@@ -17,7 +17,11 @@ Prints, measured in this run (the machine is noisy, so ratios are what count):
    static case and the 1 h ship-motion voyage on a continuous and a dual-axis table;
 5. a moving run with and without the background read-ahead; 6. dataset memory, size and
    compression; 7. the sensor stage with every stochastic term on; 8. the cost of the
-   input and output checks of a run (``checks``) against the 60 h run itself.
+   input and output checks of a run (``checks``) against the 60 h run itself; 9. the
+   throughput of ``rins sweep`` on 1 and 2 local workers (``sweep``); 10. the batched
+   Monte Carlo kernel beside the single-trajectory one (``batch``, tools.bench_batch);
+   11. truth generation from a logged trajectory and ``rins mechanize`` (``logged``,
+   tools.bench_logged).
 
 One module of some 540 lines: the sections share the C reference, the increments and the
 child-process measurements, and each is a function that ``--skip`` names.
@@ -510,12 +514,24 @@ def section_checks():
           f"estimate + output check {checks * 1e3:.1f} ms ({checks / run:.2%} of the run)")
 
 
+def section_sweep(runs=20, hours=48.0):
+    """9. ``rins sweep`` throughput: 20 runs on 1 and 2 local workers (tools.sweep_checks)."""
+    from tools.sweep_checks import throughput
+    load = os.getloadavg()[0]
+    t = throughput(runs, hours)
+    print(f"\n9. rins sweep, {runs} runs of {hours:g} h at 100 Hz (static, 6 deg/s, navigation "
+          "preset), whole command\n"
+          f"   1 worker {t[1]:.1f} s, 2 workers {t[2]:.1f} s: {t[1] / t[2]:.2f}x (target >= "
+          f"1.7 on 2 cores; load average {load:.1f} before: other processes take cores from "
+          "the two workers)")
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--hours", type=float, default=10.0, help="kernel section length [h]")
     p.add_argument("--skip", default="", help="comma list of sections to skip: "
                                               "kernel,e2e,peer,generation,run,dataset,"
-                                              "sensors,checks")
+                                              "sensors,checks,sweep,batch,logged")
     a = p.parse_args(argv)
     skip = set(a.skip.split(","))
     lib = exe = None
@@ -540,6 +556,14 @@ def main(argv=None):
         section_sensors()
     if "checks" not in skip:
         section_checks()
+    if "sweep" not in skip:
+        section_sweep()
+    if "batch" not in skip:
+        from tools.bench_batch import section_batch
+        section_batch()
+    if "logged" not in skip:
+        from tools.bench_logged import section_logged
+        section_logged()
 
 
 if __name__ == "__main__":

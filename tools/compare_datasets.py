@@ -36,6 +36,11 @@ def compare(a, b):
                 if x.shape != y.shape or x.dtype != y.dtype:
                     diffs.append(f"/{g}/{k}: shape or type differs ({x.shape} {x.dtype} vs "
                                  f"{y.shape} {y.dtype})")
+                elif x.dtype.kind == "O":
+                    # variable-length strings (the axis labels) read as object arrays,
+                    # whose bytes are pointers: compare the values
+                    if x.tolist() != y.tolist():
+                        diffs.append(f"/{g}/{k}: differs ({x.tolist()} vs {y.tolist()})")
                 elif x.tobytes() != y.tobytes():
                     d = np.max(np.abs(x.astype(float) - y.astype(float)))
                     diffs.append(f"/{g}/{k}: differs, max |difference| {d:.3g}")

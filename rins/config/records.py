@@ -119,16 +119,24 @@ class TurntableConfig(_Record):
 class TrajectoryConfig(_Record):
     """The vehicle's motion: initial speed [m/s], transition time of the smooth joins [s],
     segments (tuple of dicts in SI units, the ``rins.truth.vehicle.MovingVehicle`` description) and ship_motion
-    (dict name -> (amplitude [rad or m], period [s], phase [rad]))."""
+    (dict name -> (amplitude [rad or m], period [s], phase [rad])). file: the resolved path
+    of a logged trajectory (``trajectory.file``, ``rins.truth.logged``; '' for none), frame
+    'enu' | 'ned' its frame, smoothing [s] the knot spacing of its least-squares spline
+    (0: the spline through the rows); residual: the smoothed path against the log
+    (``rins.truth.logged.LoggedVehicle.residual``, a tuple of (name, value) pairs)."""
     speed: float = 0.0
     transition: float = 2.0
     segments: tuple = ()
     ship_motion: tuple = ()
+    file: str = ""
+    frame: str = "enu"
+    smoothing: float = 0.0
+    residual: tuple = field(default=(), compare=False)
 
     @property
     def moving(self):
         """False for a vehicle at rest at the site for the whole run."""
-        return bool(self.speed or self.segments and any(
+        return bool(self.file or self.speed or self.segments and any(
             s["type"] != "static" for s in self.segments) or self.ship_motion)
 
     def description(self, site, attitude):
@@ -200,16 +208,19 @@ class InitialErrors(_Record):
 
 @dataclass(frozen=True, eq=False)
 class Navigation(_Record):
-    """vertical channel 'fixed' or 'free'; initial errors; algorithm 'previous_sample' (one
+    """vertical channel 'fixed', 'free' or 'baro'; initial errors; algorithm 'previous_sample' (one
     sample plus the previous one per update) or 'ignagni' (N-sample optimal coning and
     sculling, N = samples); midpoint: Earth/transport rates at mid-update;
-    lever_arm_compensation: remove the turntable lever-arm acceleration."""
+    lever_arm_compensation: remove the turntable lever-arm acceleration; vertical 'baro':
+    the channel damped by the baro stream (``rins.nav.baro``) with time constant
+    baro_time_constant [s]."""
     vertical: str
     initial_errors: InitialErrors
     algorithm: str = "previous_sample"
     samples: int = 1
     midpoint: bool = False
     lever_arm_compensation: bool = True
+    baro_time_constant: float = 100.0
 
 
 @dataclass(frozen=True, eq=False)

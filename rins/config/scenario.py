@@ -15,11 +15,15 @@ import math
 import yaml
 
 from ..exceptions import ScenarioError, ScenarioFileError
+from ..io.trajectory_file import apply_log, scenario_log
 from ..sensors.presets import preset_values
 from ..truth.schemes import DEFAULT_RATE, INDEXING_PRESETS
+from .aiding import check_baro_samples, check_fixed_channel, read_aiding, read_baro_channel
 from .records import (Attitude, Earth, Imu, InitialErrors, Navigation, Output, Scenario,
                       SensorErrors, Site, TrajectoryConfig, TurntableConfig)
 from .schema import (_MISSING, REQUIRED, SCHEMA, _allowed, _check_keys, _convert, _expected)
+from .sweep import read_sweep
+from .segments import check_segments
 from .units import KINDS
 
 
@@ -126,7 +130,7 @@ def _check_rates(r, dt, scheme, trajectory, sensors):
         if seg.get("duration", math.inf) < dt:
             raise ScenarioError(f"{key}.duration", written["duration"],
                                 f"a time of at least one sample ({dt:.3g} s)")
-        if seg["type"] == "turn":
+        if seg["type"] in ("turn", "attitude"):
             _per_sample(r, f"{key}.rate", seg["rate"], dt, written["rate"])
     for name, amp, period, _ in trajectory.ship_motion:
         p = f"trajectory.ship_motion.{name}."
@@ -173,18 +177,23 @@ def _build(raw, source):
                                     f"allowed with model: spherical)")
         radius = gravity = math.nan
 
-    latitude = r("site.latitude")
-    if not abs(latitude) <= MAX_LATITUDE:
-        r.fail("site.latitude", "a latitude strictly between -90 deg and 90 deg, within "
-                                "+-89.99 deg (the mechanization divides by cos(latitude): its "
-                                "rounding grows as 1/cos L and is NaN at 89.9999999 deg)")
-    site = Site(latitude, r("site.longitude"), r("site.height"))
+    # a logged trajectory (trajectory.file): its first row is the site and the attitude
+    logged = scenario_log(r, source) if r.has("trajectory.file") else None
+    if logged is None:
+        latitude = r("site.latitude")
+        if not abs(latitude) <= MAX_LATITUDE:
+            r.fail("site.latitude", "a latitude strictly between -90 deg and 90 deg, within "
+                                    "+-89.99 deg (the mechanization divides by cos(latitude): "
+                                    "its rounding grows as 1/cos L and is NaN at 89.9999999 deg)")
+        site = Site(latitude, r("site.longitude"), r("site.height"))
 
-    heading, pitch = r("attitude.heading"), r("attitude.pitch")
-    if not abs(pitch) < math.pi / 2:
-        r.fail("attitude.pitch", "a pitch strictly between -90 deg and 90 deg (heading and "
-                                 "roll are undefined at +-90 deg)")
-    attitude = Attitude(heading, pitch, r("attitude.roll"))
+        heading, pitch = r("attitude.heading"), r("attitude.pitch")
+        if not abs(pitch) < math.pi / 2:
+            r.fail("attitude.pitch", "a pitch strictly between -90 deg and 90 deg (heading "
+                                     "and roll are undefined at +-90 deg)")
+        attitude = Attitude(heading, pitch, r("attitude.roll"))
+    else:
+        site, attitude, latitude = logged.site, logged.attitude, logged.site.latitude
 
     scheme, rate = r("turntable.scheme"), 0.0
     if scheme == "continuous":
@@ -242,13 +251,9 @@ def _build(raw, source):
     if transition <= 0:
         r.fail("trajectory.transition", "a time > 0 such as '2 s'")
     trajectory = TrajectoryConfig(speed, transition, r("trajectory.segments"), tuple(ship))
-    s = speed
-    for i, seg in enumerate(trajectory.segments):
-        if seg["type"] == "accelerate":
-            s = seg["speed"]
-        elif seg["type"] == "static" and s != 0:
-            raise ScenarioError(f"trajectory.segments[{i}].type", "static",
-                                "a vehicle at rest: decelerate to 0 m/s first")
+    trajectory = apply_log(r, trajectory, logged, Earth(model, radius, gravity), duration)
+    check_segments(trajectory, speed, attitude, 1.0 / imu_rate,
+                   r.written("trajectory.segments"))
     if trajectory.moving and not abs(latitude) < math.radians(89.0):
         r.fail("site.latitude", "a latitude within +-89 deg for a moving vehicle (longitude "
                                 "is singular at the poles)")
@@ -267,17 +272,18 @@ def _build(raw, source):
     if trajectory.moving and turntable.lever_arm.any():
         r.fail("turntable.lever_arm", "0 m for a moving vehicle (the lever-arm model assumes "
                                       "a non-rotating body)")
-    if trajectory.moving and vertical == "fixed":
-        r.fail("navigation.vertical", "free for a moving vehicle (the fixed channel holds a "
-                                      "static height)")
+    check_fixed_channel(r, vertical, trajectory)
 
     out_rate = r("output.rate")
     if out_rate <= 0:
         r.fail("output.rate", "a frequency > 0 such as '1 Hz'")
     output = Output(out_rate, r("output.imu"))
     seed = r("seed")
-    aiding = None       # the aiding block (issue 12), read here
-    sweep = None        # the sweep block (issue 13), read here
+    standstill = not trajectory.moving or (not trajectory.ship_motion and any(
+        seg["type"] == "static" for seg in trajectory.segments))
+    aiding = read_aiding(r, imu_rate, duration, standstill)
+    baro_tau = read_baro_channel(r, vertical, aiding)
+    sweep = read_sweep(r, raw or {}, lambda run_raw: _build(run_raw, source))
 
     # whole numbers of samples and of output intervals: the runner steps in integers
     samples = duration * imu_rate
@@ -309,7 +315,9 @@ def _build(raw, source):
         r.fail("navigation.samples", f"a divisor of the samples per output interval "
                                      f"({round(per_output)})")
     _check_rates(r, 1.0 / imu_rate, scheme, trajectory, sensors)
-    navigation = Navigation(vertical, initial, algorithm, n_sub, midpoint, lever_comp)
+    check_baro_samples(r, vertical, aiding, imu_rate, n_sub)
+    navigation = Navigation(vertical, initial, algorithm, n_sub, midpoint, lever_comp,
+                            baro_tau)
     return Scenario(name, duration, imu_rate, Earth(model, radius, gravity), site, attitude,
                     turntable, trajectory, imu, navigation, output, seed, aiding=aiding,
                     sweep=sweep, text=text, source=source)

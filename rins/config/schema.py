@@ -80,7 +80,10 @@ SCHEMA = {
                   "axis_misalignment": Leaf("angle", "0 arcsec", "vec2", "about outer x inner, "
                                                                          "in the outer-inner plane"),
                   "lever_arm": _vec("length", "0 m")},
-    "trajectory": {"speed": Leaf("velocity", "0 m/s"),
+    "trajectory": {"file": Leaf("path", note=" (a logged trajectory, docs/motion.md)"),
+                   "frame": Leaf(("enu", "ned"), "enu", note=" (of trajectory.file)"),
+                   "smoothing": Leaf("time", "0 s"),
+                   "speed": Leaf("velocity", "0 m/s"),
                    "transition": Leaf("time", "2 s"),
                    "segments": Leaf("segments", []),
                    "ship_motion": {k: {"amplitude": Leaf(kind, zero),
@@ -95,7 +98,8 @@ SCHEMA = {
                             ("rrw", "0 deg/h/sqrt(h)"), ("angle", "0 rad"), True),
             "accel": _sensor(("acceleration", "0 ug"), "vrw", "0 m/s/sqrt(h)",
                              ("arw_accel", "0 ug/sqrt(h)"), ("velocity", "0 m/s"), False)},
-    "navigation": {"vertical": Leaf(("fixed", "free"), "fixed"),
+    "navigation": {"vertical": Leaf(("fixed", "free", "baro"), "fixed"),
+                   "baro_time_constant": Leaf("time", "100 s"),
                    "algorithm": Leaf(("auto", "previous_sample", "ignagni"), "auto"),
                    "samples": Leaf("count", "auto"),
                    "midpoint": Leaf("bool_auto", "auto"),
@@ -105,6 +109,25 @@ SCHEMA = {
                                       "position": _vec("length", "0 m", "E, N, U")}},
     "output": {"rate": Leaf("frequency", "1 Hz"), "imu": Leaf("bool", False)},
     "seed": Leaf("seed", 0),
+    # aiding sensors (rins.config.aiding, rins.aiding): a sensor is simulated when its
+    # section is written; the defaults are typical values, not zero
+    "aiding": {
+        "gnss": {"rate": Leaf("frequency", "1 Hz"),
+                 "position_noise": _vec("length", ["1.5 m", "1.5 m", "3 m"], "E, N, U"),
+                 "velocity_noise": _vec("velocity", ["0.05 m/s", "0.05 m/s", "0.1 m/s"],
+                                        "E, N, U"),
+                 "lever_arm": _vec("length", "0 m"),
+                 "outages": Leaf("outages", [])},
+        "baro": {"rate": Leaf("frequency", "1 Hz"), "noise": Leaf("length", "0.5 m"),
+                 "bias": Leaf("length", "0 m"), "bias_drift": Leaf("length_rw", "0 m/sqrt(h)")},
+        "odometer": {"rate": Leaf("frequency", "10 Hz"), "noise": Leaf("velocity", "0.05 m/s"),
+                     "scale_factor": Leaf("dimensionless", "0 ppm")},
+        "zupt": {"rate": Leaf("frequency", "1 Hz"), "noise": Leaf("velocity", "0.01 m/s")},
+        "position": {"rate": Leaf("frequency", "1 Hz"),
+                     "noise": _vec("length", "0.1 m", "E, N, U")},
+    },
+    # a grid of scenario values x Monte Carlo runs (rins.config.sweep reads it; rins sweep)
+    "sweep": {"grid": Leaf("sweep_grid", {}), "runs": Leaf("sweep_runs", 1)},
 }
 
 
@@ -143,10 +166,13 @@ def _expected(leaf):
     if isinstance(leaf.kind, tuple):
         return f"one of: {', '.join(leaf.kind)}{leaf.note}"
     text = {"name": "a non-empty string", "bool": "true or false",
+            "path": "a file path (CSV or HDF5 log, docs/motion.md)",
             "seed": "an integer >= 0 (below 2**63)", "count": "an integer from 1 to 4 or auto",
             "bool_auto": "true, false or auto",
             "moves": "a list of moves {axis: outer|inner, angle, rate, accel} or {dwell}",
-            "segments": "a list of segments {type: static|cruise|accelerate|turn|climb, ...}"
+            "segments": "a list of segments {type: static|cruise|accelerate|turn|climb|"
+                        "attitude, ...}",
+            "outages": "a list of outages {start: time, duration: time}"
             }.get(leaf.kind) or describe(leaf.kind, leaf.example)
     if leaf.shape == "vec3":
         text += f", or a list of 3 ({leaf.axes})"
@@ -167,7 +193,7 @@ def _convert(leaf, value, key):
         if not isinstance(value, str) or value not in kind:
             raise ScenarioError(key, value, _expected(leaf))
         return value
-    if kind == "name":
+    if kind in ("name", "path"):
         if not isinstance(value, str) or not value.strip():
             raise ScenarioError(key, value, _expected(leaf))
         return value
@@ -193,6 +219,8 @@ def _convert(leaf, value, key):
         return _moves(value, key)
     if kind == "segments":
         return _segments(value, key)
+    if kind == "outages":
+        return _outages(value, key)
     if leaf.shape == "scalar":
         return parse_quantity(value, kind, key)
     if leaf.shape == "vec3":
@@ -212,10 +240,19 @@ _MOVE_FIELDS = {"axis": ("outer", "inner"), "angle": "angle", "rate": "angular_r
 _SEGMENT_FIELDS = {
     "static": {"duration": "time"},
     "cruise": {"duration": "time"},
-    "accelerate": {"speed": "velocity", "duration": "time"},
-    "turn": {"angle": "angle", "rate": "angular_rate"},
-    "climb": {"height": "length", "rate": "velocity"},
+    "accelerate": {"speed": "velocity", "duration": "time", "transition": "time"},
+    "turn": {"angle": "angle", "rate": "angular_rate", "bank": ("coordinated", "flat"),
+             "climb": "climb", "transition": "time"},
+    "climb": {"height": "length", "rate": "velocity", "transition": "time"},
+    "attitude": {"pitch": "angle", "roll": "angle", "rate": "angular_rate",
+                 "transition": "time"},
 }
+
+# the fields a segment may leave out (an attitude segment needs pitch or roll)
+_SEGMENT_OPTIONAL = {"transition", "bank", "climb", "pitch", "roll"}
+
+# a turn's climb: {height, rate}, both required
+_CLIMB_FIELDS = {"height": "length", "rate": "velocity"}
 
 # scenario names -> rins.truth.vehicle names
 _SEGMENT_RENAME = {"angle": "heading_change", "height": "height_change"}
@@ -283,15 +320,70 @@ def _segments(value, key):
                         f"a field of a {m['type']} segment: {', '.join(fields)}")
         for f, kind in fields.items():
             if f not in m:
+                if f in _SEGMENT_OPTIONAL:
+                    continue
                 raise ScenarioError(f"{k}.{f}", _MISSING, f"the {m['type']} segment's {f}")
-            v = parse_quantity(m[f], kind, f"{k}.{f}")
-            if f in ("duration", "rate") and v <= 0:
-                raise ScenarioError(f"{k}.{f}", m[f], f"a {f} > 0")
-            if f in ("angle", "height") and v == 0:
-                raise ScenarioError(f"{k}.{f}", m[f], f"a nonzero {f} (its sign gives the "
-                                                       "direction)")
-            d[_SEGMENT_RENAME.get(f, f)] = v
+            if isinstance(kind, tuple):
+                if m[f] not in kind:
+                    raise ScenarioError(f"{k}.{f}", m[f], f"one of: {', '.join(kind)}")
+                d[f] = m[f]
+                continue
+            if kind == "climb":
+                d[f] = _segment_climb(m[f], f"{k}.{f}")
+                continue
+            d[_SEGMENT_RENAME.get(f, f)] = _segment_value(m, f, kind, k)
+        if m["type"] == "attitude" and "pitch" not in m and "roll" not in m:
+            raise ScenarioError(f"{k}.pitch", _MISSING, "the attitude segment's pitch or roll "
+                                                        "(the angle to reach)")
         out.append(d)
+    return tuple(out)
+
+
+def _segment_value(m, f, kind, k):
+    """SI value of field f of segment item m (key k), with the segment rules on its range."""
+    v = parse_quantity(m[f], kind, f"{k}.{f}")
+    if f in ("duration", "rate", "transition") and v <= 0:
+        raise ScenarioError(f"{k}.{f}", m[f], f"a {f} > 0")
+    if f in ("angle", "height") and v == 0:
+        raise ScenarioError(f"{k}.{f}", m[f], f"a nonzero {f} (its sign gives the "
+                                               "direction)")
+    if f == "pitch" and not abs(v) < np.pi / 2:
+        raise ScenarioError(f"{k}.{f}", m[f], "a pitch strictly between -90 deg and 90 deg "
+                                              "(heading and roll are undefined at +-90 deg)")
+    return v
+
+
+def _segment_climb(value, k):
+    """The climb of a turn, {height, rate} -> {height_change [m], rate [m/s]}."""
+    if not isinstance(value, dict):
+        raise ScenarioError(k, value, "a climb {height, rate} such as {height: 100 m, "
+                                      "rate: 2 m/s}")
+    _refuse_unknown(value, k, _CLIMB_FIELDS, "a field of a turn's climb: height, rate")
+    d = {}
+    for f, kind in _CLIMB_FIELDS.items():
+        if f not in value:
+            raise ScenarioError(f"{k}.{f}", _MISSING, f"the climb's {f}")
+        d[_SEGMENT_RENAME.get(f, f)] = _segment_value(value, f, kind, k)
+    return d
+
+
+def _outages(value, key):
+    """Tuple of (start, duration) [s] of aiding.gnss.outages, in the order written."""
+    out = []
+    for k, m in _items(value, key, "outages {start, duration}"):
+        if not isinstance(m, dict):
+            raise ScenarioError(k, m, "an outage {start: time, duration: time}")
+        _refuse_unknown(m, k, ("start", "duration"), "an outage field: start, duration")
+        d = {}
+        for f in ("start", "duration"):
+            if f not in m:
+                raise ScenarioError(f"{k}.{f}", _MISSING, f"the outage's {f} (required)")
+            d[f] = parse_quantity(m[f], "time", f"{k}.{f}")
+        if d["start"] < 0:
+            raise ScenarioError(f"{k}.start", m["start"], "a start time >= 0 s (inside the run)")
+        if d["duration"] <= 0:
+            raise ScenarioError(f"{k}.duration", m["duration"], "a duration > 0 such as '60 s'")
+        out.append((d["start"], d["duration"]))
     return tuple(out)
 
 

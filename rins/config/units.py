@@ -47,6 +47,8 @@ KINDS = {
     # the stochastic sensor terms (rins.sensors, docs/sensors.md)
     "rrw": ("radian / second ** 1.5", "a rate random walk", "'0.01 deg/h/sqrt(h)'"),
     "arw_accel": ("meter / second ** 2.5", "an acceleration random walk", "'1 ug/sqrt(h)'"),
+    "length_rw": ("meter / second ** 0.5", "a random walk of a length",
+                  "'0.5 m/sqrt(h)'"),
     "g_sensitivity": ("radian * second / meter", "a g-sensitivity", "'1 deg/h/g'"),
 }
 

@@ -18,5 +18,6 @@ f^b of a moving vehicle), ``gimbal`` (turntable angles and the IMU point rates),
 ``static_imu`` (closed-form increments), ``chebyshev`` (the integrator's kernels),
 ``sensors`` (Eq. (10) and the stochastic terms on increments), ``random`` (xoshiro256++
 streams and the ziggurat normal), ``strapdown`` and ``strapdown_nsample`` (the
-mechanizations), ``fused`` (the static-base chunk: increments, errors, mechanization).
+mechanizations), ``fused`` (the static-base chunk: increments, errors, mechanization),
+``batch`` (K static-base trajectories at once: counter-based noise, vectorised mechanization).
 """

@@ -18,6 +18,12 @@ the trajectory (where the commanded rates are only C2) is split there and each
 part integrated separately, so the quadrature always sees an analytic
 integrand and converges to rounding (docs/motion.md). Sample 0 covers (-dt, 0],
 as in ``rins.core.static_imu``.
+
+The kernels here inline ``rins.core.vehicle.kinematics_core_inline``; numba's cache
+keys a kernel on the content of its own file only (a hash: touching it is not enough),
+so a change to the kinematics in ``rins/core/vehicle.py`` must also change this file
+(and ``tests/reference/quadrature.py``, whose cached kernels carry ``_block``), or the
+cached kernels keep the old kinematics.
 """
 
 

@@ -1,4 +1,5 @@
-"""Kinematics kernels of a moving vehicle (numba): the commanded-rate trapezoids, ship
+"""Kinematics kernels of a moving vehicle (numba): the commanded-rate trapezoids (speed,
+course, height, and the body's own pitch and roll), flat and coordinated turns, ship
 motion, attitude and its rates, and the latitude/longitude integration on the node grid.
 
 The model, its equations and the table layouts (segment table ``SEG_*``, parameter
@@ -13,20 +14,31 @@ from .earth import radii, radii_w
 from .smootherstep import smootherstep
 
 
-SEGMENT_KINDS = {"static": 0, "cruise": 1, "accelerate": 2, "turn": 3, "climb": 4}
+SEGMENT_KINDS = {"static": 0, "cruise": 1, "accelerate": 2, "turn": 3, "climb": 4,
+                 "attitude": 5}
 
-STATIC, CRUISE, ACCEL, TURN, CLIMB = 0, 1, 2, 3, 4
+# TURN_CLIMB is a turn with a climb (a "turn" description with a "climb" entry): two
+# shaped rates in one segment, psi_dot on (SEG_C, SEG_TAU, SEG_D) and h_dot on
+# (SEG_C2, SEG_TAU2, SEG_D2); ATTITUDE shapes the body's pitch rate on the first
+# triple and its roll rate on the second
+STATIC, CRUISE, ACCEL, TURN, CLIMB, ATTITUDE, TURN_CLIMB = 0, 1, 2, 3, 4, 5, 6
 
 SHIP_CHANNELS = ("roll", "pitch", "yaw", "surge", "sway", "heave")
 
 GL8_X, GL8_W = np.polynomial.legendre.leggauss(8)
 
-# columns of the segment table
-SEG_T0, SEG_KIND, SEG_C, SEG_TAU, SEG_D, SEG_S, SEG_PSI, SEG_H, SEG_END, SEG_SPSI, SEG_CPSI = range(11)
+# columns of the segment table: start time [s], kind, the first shaped rate's peak c,
+# transition tau and D [s]; speed [m/s], course [rad], height [m] at the start; end [s];
+# sin, cos of the course; the second shaped rate's c, tau, D; the base pitch and roll
+# [rad] at the start (the body's own attitude, without flight-path angle, bank and
+# ship motion); the bank flag (1 coordinated, 0 flat)
+(SEG_T0, SEG_KIND, SEG_C, SEG_TAU, SEG_D, SEG_S, SEG_PSI, SEG_H, SEG_END, SEG_SPSI, SEG_CPSI,
+ SEG_C2, SEG_TAU2, SEG_D2, SEG_THETA, SEG_GAMMA, SEG_BANK) = range(17)
 
-SEG_COLS = 11
+SEG_COLS = 17
 
-# parameter vector
+# parameter vector (the kinematics read the base pitch and roll from the segment table,
+# SEG_THETA and SEG_GAMMA; PAR_PITCH0 and PAR_ROLL0 keep the start values)
 PAR_LAT0, PAR_LON0, PAR_H0, PAR_PITCH0, PAR_ROLL0, PAR_G = range(6)
 
 PAR_SIZE = 6
@@ -75,6 +87,17 @@ def segment_index(seg, t):
     return lo - 1 if lo > 0 else 0
 
 
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def _flight_path(vu, vud, s):
+    """Flight-path angle atan(h_dot / s) [rad] and its rate [rad/s] from the vertical rate
+    vu [m/s], its derivative vud [m/s^2] and the horizontal speed s [m/s]; (0, 0) at s = 0,
+    where a climb leaves the pitch alone."""
+    if s == 0.0:
+        return 0.0, 0.0
+    r = vu / s
+    return math.atan(r), vud / s / (1.0 + r * r)
+
+
 def _kinematics_core(t, e, j, seg, ship, par, sn, cs):
     """Closed-form kinematics at time t + e [s] in segment j (``segment_index``),
     given sn[i], cs[i] = sin, cos(w_i (t + e) + phase_i) of the ship-motion
@@ -93,6 +116,9 @@ def _kinematics_core(t, e, j, seg, ship, par, sn, cs):
     x = (t - seg[j, SEG_T0]) + e
     s = seg[j, SEG_S]
     hb = seg[j, SEG_H]
+    # the body's own pitch and roll: constant but in an attitude segment
+    thb = seg[j, SEG_THETA]
+    gab = seg[j, SEG_GAMMA]
     sd = 0.0
     psid = 0.0
     psidd = 0.0
@@ -102,16 +128,22 @@ def _kinematics_core(t, e, j, seg, ship, par, sn, cs):
     thpd = 0.0
     gb = 0.0
     gbd = 0.0
-    if kind == TURN:
+    if kind == TURN or kind == TURN_CLIMB:
         psid, psidd, Q = _trapezoid(x, seg[j, SEG_C], seg[j, SEG_TAU],
                                     seg[j, SEG_D])
         psib = seg[j, SEG_PSI] + Q
         sp = math.sin(psib)
         cp = math.cos(psib)
-        g = par[PAR_G]
-        u = s * psid / g
-        gb = math.atan(u)
-        gbd = s * psidd / g / (1.0 + u * u)
+        if seg[j, SEG_BANK] != 0.0:
+            g = par[PAR_G]
+            u = s * psid / g
+            gb = math.atan(u)
+            gbd = s * psidd / g / (1.0 + u * u)
+        if kind == TURN_CLIMB:
+            vu, vud, Q = _trapezoid(x, seg[j, SEG_C2], seg[j, SEG_TAU2],
+                                    seg[j, SEG_D2])
+            hb += Q
+            thp, thpd = _flight_path(vu, vud, s)
     else:
         psib = seg[j, SEG_PSI]
         sp = seg[j, SEG_SPSI]
@@ -124,10 +156,13 @@ def _kinematics_core(t, e, j, seg, ship, par, sn, cs):
             vu, vud, Q = _trapezoid(x, seg[j, SEG_C], seg[j, SEG_TAU],
                                     seg[j, SEG_D])
             hb += Q
-            if s != 0.0:
-                r = vu / s
-                thp = math.atan(r)
-                thpd = vud / s / (1.0 + r * r)
+            thp, thpd = _flight_path(vu, vud, s)
+        elif kind == ATTITUDE:
+            # the body turns about its own axes; the velocity keeps its direction
+            thpd, _, Q = _trapezoid(x, seg[j, SEG_C], seg[j, SEG_TAU], seg[j, SEG_D])
+            thb += Q
+            gbd, _, Q = _trapezoid(x, seg[j, SEG_C2], seg[j, SEG_TAU2], seg[j, SEG_D2])
+            gab += Q
     # ship motion: A sin, its first and second derivatives per channel
     rl = rld = pt = ptd = yw = ywd = 0.0
     X = Xd = Xdd = Y = Yd = Ydd = Z = Zd = Zdd = 0.0
@@ -159,7 +194,7 @@ def _kinematics_core(t, e, j, seg, ship, par, sn, cs):
     aR = Rd + P * psid
     return (P * sp + R * cp, P * cp - R * sp, vu + Zd,
             aF * sp + aR * cp, aF * cp - aR * sp, vud + Zdd, hb + Z,
-            psib + yw, par[PAR_PITCH0] + thp + pt, par[PAR_ROLL0] + gb + rl,
+            psib + yw, thb + thp + pt, gab + gb + rl,
             psid + ywd, thpd + ptd, gbd + rld, sp, cp)
 
 

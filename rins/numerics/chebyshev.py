@@ -297,6 +297,17 @@ class PiecewiseChebyshev:
         j = np.arange(iv.shape[0]) - first[iv]
         ks = Ka[iv] + j * span[iv]
         S = np.minimum(Kb[iv], ks + span[iv]) - ks
+        # a remnant of a few samples at an interval's end carries the breakpoint sample
+        # beside it, integrated on its polynomial continued by one sample: that amplifies
+        # the coefficients' rounding as T_n(1 + 2 / S) (4e8 at S = 2, n = 16: 2e-9 of the
+        # increment, where a table breakpoint fell 6 ms before a trajectory one); the
+        # piece before it takes the remnant over (no shipped scenario has one)
+        tail = (j == q[iv] - 1) & (j > 0) & (S < self.S_min) & ~short[iv]
+        if tail.any():
+            S[np.flatnonzero(tail) - 1] += S[tail]
+            q = q - np.bincount(iv[tail], minlength=nI)
+            iv, ks, S = iv[~tail], ks[~tail], S[~tail]
+            first = np.cumsum(q) - q
         lo, hi = ks * dt, (ks + S) * dt
         sh = short[iv]
         S[sh] = 0

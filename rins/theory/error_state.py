@@ -282,7 +282,10 @@ class ErrorStateModel:
                     tau = [c[j][0] if len(c) > j else 1.0 for c in per_axis]
                     comps.append(Markov(sig, tau))
             procs[name] = tuple(comps)
-        return cls(earth=_earth.from_scenario(sc.earth), vertical=sc.navigation.vertical,
+        # the baro-damped channel (navigation.vertical: baro) is the free one plus a loop
+        # a filter replaces by its baro updates
+        vertical = "fixed" if sc.navigation.vertical == "fixed" else "free"
+        return cls(earth=_earth.from_scenario(sc.earth), vertical=vertical,
                    gyro_noise=sc.imu.gyro.noise, accel_noise=sc.imu.accel.noise,
                    gyro_bias_rw=sc.imu.gyro.bias_random_walk,
                    accel_bias_rw=sc.imu.accel.bias_random_walk,

@@ -99,8 +99,8 @@ def unmodelled_inputs(sc):
                   "g_sensitivity", "scale_factor_asymmetry"):
             keys.append((f"imu.{s}.{k}", getattr(block, k, 0.0)))
     out = [k for k, v in keys if np.any(np.asarray(v, dtype=float) != 0.0)]
-    if nav.vertical == "free":
-        out.append("navigation.vertical: free")
+    if nav.vertical != "fixed":
+        out.append(f"navigation.vertical: {nav.vertical}")
     return out
 
 

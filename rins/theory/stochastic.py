@@ -164,11 +164,17 @@ def heading_row(heading, pitch, roll):
                      for k in range(3)])
 
 
-def covariance_for_scenario(sc, t, method="auto"):
+#: s: the correlation time of a Gauss-Markov component that stands for a random constant
+#: (the turn-on bias with ``turn_on=True``): e^(-t/T) = 1 - 1e-7 at 28 h
+RANDOM_CONSTANT_T = 1e12
+
+
+def covariance_for_scenario(sc, t, method="auto", turn_on=False):
     """Standard deviations of the latitude error [rad] and the body heading error [rad] at
     times t, and P, for a static scenario with a none/continuous table about z: the
-    bias-instability and white terms of its IMU (random walks, turn-on biases and the
-    deterministic terms are not in it)."""
+    bias-instability and white terms of its IMU (random walks and the deterministic terms
+    are not in it). turn_on: also the turn-on biases, random constants in the s frame (a
+    Gauss-Markov component of T = RANDOM_CONSTANT_T and their 1-sigma per axis)."""
     from .. import earth as _earth
     from ..sensors.processes import gm_components
     from .attitude import C_b_n_from_euler
@@ -183,6 +189,11 @@ def covariance_for_scenario(sc, t, method="auto"):
     C = C_b_n_from_euler(att.heading, att.pitch, att.roll)
     comps = [[gm_components(s.bias_model, s.bias_instability[j], s.bias_correlation_time[j])
               for j in range(3)] for s in (sc.imu.gyro, sc.imu.accel)]
+    if turn_on:
+        for c, s in zip(comps, (sc.imu.gyro, sc.imu.accel)):
+            for j in range(3):
+                if s.turn_on_bias[j] > 0:
+                    c[j] = list(c[j]) + [(RANDOM_CONSTANT_T, float(s.turn_on_bias[j]))]
     omega_c = sc.turntable.rate if sc.turntable.scheme == "continuous" else 0.0
     P = covariance(sc.site.latitude, R, g, C, omega_c, sc.turntable.start_angle, comps[0],
                    comps[1], t, sc.imu.gyro.noise, sc.imu.accel.noise, method=method)

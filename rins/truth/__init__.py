@@ -43,6 +43,8 @@ class Truth(Protocol):
 
     #: a ``StaticRotatingIMU`` when the fused closed-form kernel applies, else None
     closed_form: Optional[object]
+    #: the vehicle (a ``Vehicle``) whose motion the IMU feels
+    vehicle: Vehicle
 
     def configure(self, threads: int = 2, read_ahead: bool = True) -> None:
         """Threads the generator may use and whether it reads ahead in the background."""

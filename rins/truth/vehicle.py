@@ -12,7 +12,10 @@ A moving vehicle is described by plain dicts in SI units (angles in rad)::
         {"type": "accelerate", "speed": 10.0, "duration": 30.0},
         {"type": "cruise", "duration": 120.0},
         {"type": "turn", "heading_change": 1.5708, "rate": 0.05},
+        {"type": "turn", "heading_change": -0.5, "rate": 0.1, "bank": "flat",
+         "climb": {"height_change": 8.0, "rate": 0.25}, "transition": 3.0},
         {"type": "climb", "height_change": 100.0, "rate": 2.0},
+        {"type": "attitude", "pitch": 0.035, "roll": -0.05, "rate": 0.017},
      ],
      "ship_motion": {"roll": {"amplitude": 0.05, "period": 8.0, "phase": 0.0},
                      "heave": {"amplitude": 0.5, "period": 6.0}, ...}}
@@ -32,12 +35,18 @@ Model (see docs/motion.md for the derivations):
 
   whose integral over the segment is exactly c D. The rates, their first two
   derivatives are zero at every segment boundary, so the joins are C2 in the
-  rates, C3 in speed, heading and height (C4 in position).
+  rates, C3 in speed, heading and height (C4 in position). Any shaped segment
+  may set its own "transition" (s).
 * Speed s, heading psi_b (the course) and height h_b are closed-form integrals
   of the rates. The body points along the course: heading = psi_b, pitch =
-  pitch0 + atan(h_dot / s) during a climb (the flight-path angle), roll =
-  roll0 + atan(s psi_dot / g_ref) during a turn (coordinated turn, g_ref the
-  normal gravity at the start point).
+  theta_b + atan(h_dot / s) during a climb (the flight-path angle), roll =
+  gamma_b + atan(s psi_dot / g_ref) during a turn ("bank": "coordinated", the
+  default; g_ref the normal gravity at the start point) or gamma_b ("bank":
+  "flat": a car, a ship). A turn with "climb" shapes psi_dot and h_dot from the
+  segment start, each at its own rate; it ends when the longer one does.
+* theta_b, gamma_b are the body's own pitch and roll: the start values, changed
+  only by "attitude" segments (two trapezoids of the same D, the larger change at
+  "rate"), which turn the body and leave the velocity alone.
 * Optional ship motion adds sinusoids A sin(2 pi t / T + phase) to roll, pitch,
   heading, and displacements surge (along the course), sway (to the right of
   the course), heave (up).
@@ -62,11 +71,31 @@ import numpy as np
 from .. import earth as _earth
 from ..core.body_rates import body_rates
 from ..core.vehicle import (GL8_W, GL8_X, SEG_C, SEG_KIND, SEG_PSI, SEG_T0, SEG_D, SEG_TAU,
-                            SEGMENT_KINDS, SHIP_CHANNELS, TURN, ACCEL, _node_derivs,
+                            SEGMENT_KINDS, SHIP_CHANNELS, TURN, TURN_CLIMB, ACCEL, _node_derivs,
                             _state_kernel, integrate_nodes)
 from ..rotations import dcm_from_euler, quat_from_dcm
 
 DEFAULT_TRANSITION = 2.0        # s
+
+# the fields of each segment type in a description
+_FIELDS = {"static": {"type", "duration", "transition"},      # no joins: transition unused
+           "cruise": {"type", "duration", "transition"},
+           "accelerate": {"type", "speed", "duration", "transition"},
+           "turn": {"type", "heading_change", "rate", "transition", "bank", "climb"},
+           "climb": {"type", "height_change", "rate", "transition"},
+           "attitude": {"type", "pitch", "roll", "rate", "transition"}}
+
+# a turn's bank: coordinated (banked so that the specific force stays in the body's
+# symmetry plane) or flat (no roll: a car, a ship)
+BANKS = {"coordinated": 1.0, "flat": 0.0}
+
+
+def _bank(sg, where):
+    """The SEG_BANK flag of a turn description sg (default coordinated)."""
+    bank = sg.get("bank", "coordinated")
+    if bank not in BANKS:
+        raise ValueError(f"{where}: bank must be one of {sorted(BANKS)}, got {bank!r}")
+    return BANKS[bank]
 
 
 @dataclass(frozen=True)
@@ -184,13 +213,22 @@ class MovingVehicle:
                                                "duration": 1.0}]
         rows, self.segments, bps = [], [], {0.0}
         t, s, psi, h = 0.0, speed, heading0, self.h0
+        theta, gamma = pitch0, roll0
+        freqs = []
         for i, sg in enumerate(segs):
             where = f"segment {i}"
             kind = sg.get("type")
             if kind not in SEGMENT_KINDS:
                 raise ValueError(f"{where}: type must be one of {sorted(SEGMENT_KINDS)}, got {kind!r}")
+            unknown = sorted(set(sg) - _FIELDS[kind])
+            if unknown:
+                raise ValueError(f"{where}: unknown field {unknown[0]!r} of a {kind} segment "
+                                 f"(have {sorted(_FIELDS[kind])})")
             tau = _num(sg, "transition", where, tau_default, positive=True)
             c, D = 0.0, 0.0
+            # the second shaped rate (a turn's climb, an attitude segment's roll) and the bank
+            c2, tau2, D2, bank = 0.0, 0.0, 0.0, 1.0
+            code = SEGMENT_KINDS[kind]
             if kind in ("static", "cruise"):
                 dur = _num(sg, "duration", where, positive=True)
                 if kind == "static" and s != 0.0:
@@ -202,6 +240,22 @@ class MovingVehicle:
                 tau = min(tau, 0.5 * dur)
                 D = dur - tau
                 c = (_num(sg, "speed", where) - s) / D
+            elif kind == "attitude":
+                # pitch and roll reach their commanded values together: the larger change
+                # at the rate, the other slower
+                rate = _num(sg, "rate", where, positive=True)
+                pitch_to = _num(sg, "pitch", where, theta)
+                roll_to = _num(sg, "roll", where, gamma)
+                if not abs(pitch_to) < 0.5 * math.pi:
+                    raise ValueError(f"{where}: pitch must be strictly between -90 and 90 deg")
+                D = max(abs(pitch_to - theta), abs(roll_to - gamma)) / rate
+                if D == 0.0:
+                    raise ValueError(f"{where}: an attitude segment must change the pitch or "
+                                     "the roll")
+                tau = min(tau, D)
+                c, c2, tau2, D2 = (pitch_to - theta) / D, (roll_to - gamma) / D, tau, D
+                dur = D + tau
+                freqs += [abs(c), abs(c2)]
             else:
                 # a turn changes the heading, a climb the height, at a signed peak rate
                 name = "heading_change" if kind == "turn" else "height_change"
@@ -213,24 +267,60 @@ class MovingVehicle:
                 tau = min(tau, D)
                 c = math.copysign(rate, change)
                 dur = D + tau
-            rows.append([t, SEGMENT_KINDS[kind], c, tau if tau > 0 else 1.0, D, s, psi, h, t + dur,
-                         math.sin(psi), math.cos(psi)])
+                if kind == "turn":
+                    freqs.append(abs(c))
+                    bank = _bank(sg, where)
+                    if "climb" in sg:
+                        # a climb beside the turn, from the segment start, at its own rate
+                        code = TURN_CLIMB
+                        cl, w2 = sg["climb"], where + ".climb"
+                        if not isinstance(cl, dict):
+                            raise ValueError(f"{w2}: a dict {{height_change, rate}}")
+                        if set(cl) - {"height_change", "rate"}:
+                            raise ValueError(f"{w2}: unknown field "
+                                             f"{sorted(set(cl) - {'height_change', 'rate'})[0]!r}")
+                        change2 = _num(cl, "height_change", w2)
+                        rate2 = _num(cl, "rate", w2, positive=True)
+                        D2 = abs(change2) / rate2
+                        if D2 == 0.0:
+                            raise ValueError(f"{w2}: height_change must not be 0")
+                        tau2 = min(_num(sg, "transition", where, tau_default), D2)
+                        c2 = math.copysign(rate2, change2)
+                        dur = max(dur, D2 + tau2)
+            if tau > 0:
+                freqs.append(4.0 / tau)
+            if tau2 > 0 and code == TURN_CLIMB:
+                freqs.append(4.0 / tau2)
+            rows.append([t, code, c, tau if tau > 0 else 1.0, D, s, psi, h, t + dur,
+                         math.sin(psi), math.cos(psi), c2, tau2 if tau2 > 0 else 1.0, D2,
+                         theta, gamma, bank])
             self.segments.append(dict(sg, t0=t, t1=t + dur, transition=tau, rate_peak=c,
                                       plateau=D - tau if tau else dur))
             if tau > 0:
                 # the segment's end is added below as t + dur (= the next T0), not
                 # as t + D + tau, which may differ from it by an ulp
                 bps.update([t, t + tau, t + D])
+            if code == TURN_CLIMB:
+                # the shorter of the two rates ends inside the segment
+                bps.update([t + tau2, t + D2])
+                if D + tau < D2 + tau2:
+                    bps.add(t + D + tau)
+                elif D2 + tau2 < D + tau:
+                    bps.add(t + D2 + tau2)
             if kind == "accelerate":
                 s += c * D
             elif kind == "turn":
                 psi += c * D
+                h += c2 * D2
             elif kind == "climb":
                 h += c * D
+            elif kind == "attitude":
+                theta += c * D
+                gamma += c2 * D2
             t += dur
             bps.add(t)
         self.duration = t
-        self.final = {"speed": s, "heading": psi, "h": h}
+        self.final = {"speed": s, "heading": psi, "h": h, "pitch": theta, "roll": gamma}
         self._seg = np.ascontiguousarray(rows, dtype=float)
 
         ship = np.zeros((6, 3))
@@ -246,12 +336,11 @@ class MovingVehicle:
                 ship[i] = [A, 2.0 * math.pi / T, _num(sm[name], "phase", where, 0.0)]
         self._ship = ship
         # fastest frequency [rad/s] of the motion, from which the generators choose their
-        # quadrature: ship motion, turn rates, and 4 / transition time (the k-th
-        # derivative of the smootherstep grows like (k / tau)^k up to its degree;
-        # 4 / tau reproduces the measured convergence, docs/motion.md)
-        freqs = [ship[i, 1] for i in range(6) if ship[i, 0] > 0]
-        freqs += [abs(r[SEG_C]) for r in rows if int(r[SEG_KIND]) == TURN]
-        freqs += [4.0 / sg["transition"] for sg in self.segments if sg["transition"] > 0]
+        # quadrature: ship motion, turn rates, the pitch and roll rates of attitude
+        # segments (collected above), and 4 / transition time (the k-th derivative of the
+        # smootherstep grows like (k / tau)^k up to its degree; 4 / tau reproduces the
+        # measured convergence, docs/motion.md)
+        freqs += [ship[i, 1] for i in range(6) if ship[i, 0] > 0]
         self.max_frequency = max(freqs, default=0.0)
         self._par = np.array([self.lat0, self.lon0, self.h0, pitch0, roll0, self.g_ref])
 
@@ -284,9 +373,9 @@ class MovingVehicle:
         j = max(int(np.searchsorted(self._seg[:, SEG_T0], 0.5 * (a + b), side="right") - 1), 0)
         Hs = max_step
         kind = int(self._seg[j, SEG_KIND])
-        if kind == TURN:
+        if kind in (TURN, TURN_CLIMB):
             om = max(om, abs(self._seg[j, SEG_C]))
-        if kind in (TURN, ACCEL):
+        if kind in (TURN, TURN_CLIMB, ACCEL):
             T0, tau, D = self._seg[j, SEG_T0], self._seg[j, SEG_TAU], self._seg[j, SEG_D]
             x = 0.5 * (a + b) - T0
             if x < tau or x > D:

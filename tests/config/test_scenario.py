@@ -388,8 +388,9 @@ def test_exact_scenarios():
 
 def test_schema_covers_the_documented_top_level_keys():
     assert list(SCHEMA) == ["name", "duration", "imu_rate", "earth", "site", "attitude",
-                            "turntable", "trajectory", "imu", "navigation", "output", "seed"]
-    assert [f.name for f in dataclasses.fields(Scenario)][:12] == list(SCHEMA)
+                            "turntable", "trajectory", "imu", "navigation", "output", "seed",
+                            "aiding", "sweep"]
+    assert [f.name for f in dataclasses.fields(Scenario)][:14] == list(SCHEMA)
 
 
 def test_turntable_schemes_and_mechanism_keys():
@@ -419,8 +420,11 @@ def test_trajectory_keys():
         navigation={"vertical": "free"})
     assert sc.trajectory.moving and sc.trajectory.segments[1]["heading_change"] == pytest.approx(np.pi / 2)
     assert sc.trajectory.ship_motion == (("heave", 1.0, 9.0, 0.0),)
-    bad("navigation.vertical", "'fixed'", "free for a moving vehicle",
-        trajectory={"speed": "10 m/s"})
+    bad("navigation.vertical", "'fixed'", "free or baro for a vehicle that changes height",
+        trajectory={"speed": "10 m/s", "segments": [
+            {"type": "climb", "height": "10 m", "rate": "1 m/s"}]})
+    # a vehicle that keeps its height may hold the channel (the start height, vU = 0)
+    assert scn(trajectory={"speed": "10 m/s"}).navigation.vertical == "fixed"
     bad("trajectory.segments[0].type", "'loop'", "one of: static, cruise",
         trajectory={"segments": [{"type": "loop"}]}, navigation={"vertical": "free"})
     bad("trajectory.segments[0].rate", "nothing", "turn segment",

@@ -8,7 +8,12 @@ Per sample k over (t_{k-1}, t_k], t_k = k dt, dtheta_k = integral omega_is^s dt 
 dv_k = integral f^s dt by n-point Gauss-Legendre quadrature; a sample that contains a
 breakpoint of the trajectory (where the commanded rates are only C2) is split there and
 each part integrated separately, so the quadrature always sees an analytic integrand and
-converges to rounding (docs/motion.md). Sample 0 covers (-dt, 0]."""
+converges to rounding (docs/motion.md). Sample 0 covers (-dt, 0].
+
+``motion_increments`` carries ``rins.core.body_rates._block`` and with it the vehicle
+kinematics in its cached machine code; numba keys that cache on this file's content, so
+a change to the kinematics must change this text too (the segment kinds of issue 14:
+flat turns, attitude segments, turns with a climb)."""
 import math
 
 import numpy as np

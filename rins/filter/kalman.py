@@ -1,0 +1,478 @@
+"""The reference filter: a closed-loop error-state Kalman filter on a rins dataset.
+
+``run_filter(path)`` re-mechanizes the dataset's measured increments (``/imu/dtheta``,
+``/imu/dv``) with rins's own kernels and the scenario's algorithm, from the run's own
+initial state (the truth at t = 0 plus ``navigation.initial_errors``, the sample-0
+convention of ``rins.nav.state``), and fuses the aiding streams of ``/aiding`` with the
+error-state model of ``rins.theory.error_state`` (``ErrorStateModel.from_scenario``: the
+15 states, and the Gauss-Markov states of the scenario's bias instability).
+
+The filter is filterpy's ``KalmanFilter`` (dim_z = 1): the model's discrete (Phi, Q_d)
+go in as ``F`` and ``Q`` for ``predict``, and every measurement is a scalar ``update``
+(H and R per call; filterpy's ``update`` takes a fixed dim_z, and the rows of one epoch
+are independent, so sequential scalar updates are the same estimate as the batch one, in
+Joseph form). After each epoch's updates the estimate is fed back and the state reset to
+zero (closed loop): phi into the attitude (q_s_n <- q(phi) q_s_n, the inverse of
+``initial_state``'s perturbation), dv, dL, dlam, dh into the state, the bias states into
+the compensation of the increments (b_hat accumulates; the Gauss-Markov estimates decay
+with their exp(-dt/tau) between epochs, as the process does). So the linearisation point
+is always the current solution and the state to estimate stays small.
+
+Covariance steps: between stops (aiding epochs, output epochs and at most ``max_step``
+apart) the exact (Phi, Q_d) of ``error_state.discretize`` (Van Loan: one matrix
+exponential, 0.6 ms for the 33 states of a flicker-bias IMU; a third-order series was
+measured 10 % wrong on the 1 s Gauss-Markov component of a flicker bias); F at the stop's
+solution, with f^n from the change of the computed velocity over the step and C_s^n at
+the middle of the step.
+
+Left out (docs/dataset.md lists them): encoder errors (the turntable attitude is the
+commanded one), the GNSS lever arm's sensitivity to phi, scale-factor and g-sensitivity
+states (``ErrorStateModel`` has scale-factor states; the filter does not switch them on).
+"""
+from dataclasses import dataclass, field
+
+import h5py
+import numpy as np
+
+from .. import earth as _earth
+from ..config import parse_scenario
+from ..constants import ARCSEC_RAD, DEG_H_RAD_S, DEG_RAD
+from ..core.strapdown import STATE_SIZE, VERTICAL_MODES, mechanize
+from ..core.strapdown_nsample import mechanize_nsample
+from ..dataset import DatasetFormatError, dataset_format
+from ..nav.coning import FAMILIES
+from ..nav.error_series import navigation_errors
+from ..nav.state import initial_state, new_hist
+from ..rotations import (dcm_from_euler, dcm_from_quat, euler_from_quat, quat_conj,
+                         quat_from_dcm, quat_from_rotvec_np, quat_multiply, rotvec_from_quat)
+from ..theory.error_state import BA, BG, ErrorStateModel, discretize
+from ..truth.turntable import from_config
+from . import measurements as meas
+
+SENSORS = ("gnss", "baro", "odometer", "zupt", "position")
+READ_BLOCK = 65536      # IMU rows read from the file at a time
+
+
+@dataclass
+class FilterOptions:
+    """Priors and steps of the filter. The 1-sigma priors are the larger of the floor here
+    and the scenario's value: attitude (E, N, U) [rad] vs |navigation.initial_errors|;
+    velocity [m/s], position [m] likewise; gyro and accelerometer bias vs sqrt(bias^2 +
+    turn_on_bias^2) of the IMU block; the baro bias [m] and odometer scale factor [-] vs
+    the stream's attributes. max_step [s]: the longest covariance step."""
+    attitude: tuple = (20 * ARCSEC_RAD, 20 * ARCSEC_RAD, 0.5 * DEG_RAD)
+    velocity: float = 0.01
+    position: float = 0.1
+    gyro_bias: float = 0.001 * DEG_H_RAD_S
+    accel_bias: float = 1e-6 * 9.80665
+    baro_bias: float = 1.0
+    odometer_scale_factor: float = 1e-3
+    max_step: float = 1.0
+    markov: bool = True
+
+
+@dataclass
+class FilterResult:
+    """Output-rate series of a filter run (t [s]); nav, error: the dicts of a
+    ``rins.simulation.Result``; sigma: 1-sigma of phi (N, 3), dv (N, 3), dlat, dlon [rad],
+    dh [m], gyro_bias, accel_bias (N, 3) [rad/s, m/s^2]; estimate: gyro_bias, accel_bias
+    (N, 3) total bias estimates, IMU frame; sigma and estimate also hold baro_bias [m] and
+    odometer_scale_factor [-] (N,) when those streams are fused; nees (N,) of the navigation states (``dof``
+    of them); aiding: the streams used; updates: scalar updates per stream."""
+    scenario: object
+    t: np.ndarray
+    truth: dict
+    nav: dict
+    error: dict
+    sigma: dict
+    estimate: dict
+    nees: np.ndarray
+    dof: int
+    aiding: tuple
+    updates: dict = field(default_factory=dict)
+    state_names: tuple = ()
+
+
+def _read_dataset(path, aiding):
+    """The scenario, the /truth group, the aiding streams asked for (all in the file when
+    ``aiding`` is None) and the open /imu group's file; DatasetFormatError on a file this
+    filter cannot read (one line naming the path)."""
+    f = h5py.File(path, "r")
+    try:
+        dataset_format(f, path)
+        if "imu" not in f:
+            raise DatasetFormatError(f"'{path}': no /imu group (the measured increments); "
+                                     "write the run with `rins run --imu` or output.imu: true")
+        sc = parse_scenario(f.attrs["scenario"], source=str(path))
+        have = tuple(s for s in SENSORS if "aiding" in f and s in f["aiding"])
+        if aiding is None:
+            aiding = have
+            if not aiding:
+                raise DatasetFormatError(f"'{path}': no /aiding streams to fuse; add an "
+                                         "aiding block to the scenario (docs/scenario.md)")
+        for s in aiding:
+            if s not in SENSORS:
+                raise DatasetFormatError(f"--aiding: got '{s}', expected names from "
+                                         f"{', '.join(SENSORS)}")
+            if s not in have:
+                raise DatasetFormatError(f"'{path}': no /aiding/{s} stream (the file has: "
+                                         f"{', '.join(have) or 'none'})")
+        streams = {}
+        for s in aiding:
+            g = f["aiding"][s]
+            streams[s] = ({k: g[k][()] for k in g if k != "enu"}, dict(g.attrs))
+        truth = {k: f["truth"][k][()] for k in f["truth"] if k not in ("enu", "hpr",
+                                                                      "quaternion", "gimbal")}
+    except BaseException:
+        f.close()
+        raise
+    return f, sc, truth, tuple(aiding), streams
+
+
+# the aiding sensors' own error states, appended to the model when the sensor is fused:
+# name -> (sensor, the attribute of its prior, the attribute of its random walk)
+SENSOR_STATES = {"baro_bias": ("baro", "bias", "bias_drift"),
+                 "odometer_scale_factor": ("odometer", "scale_factor", None)}
+
+
+def _model(sc, aiding, opts):
+    """The error-state model with the aiding sensors' error states appended (the baro
+    bias, a random walk; the odometer scale factor, a constant): (model, n, {state name:
+    index})."""
+    model = ErrorStateModel.from_scenario(sc, markov=opts.markov)
+    extra = {}
+    for name, (sensor, _, _) in SENSOR_STATES.items():
+        if sensor in aiding:
+            extra[name] = model.n + len(extra)
+    return model, model.n + len(extra), extra
+
+
+def _prior(sc, model, n, extra, streams, opts, fix_p):
+    ie = sc.navigation.initial_errors
+    att = np.maximum(np.asarray(opts.attitude, float), np.abs(ie.attitude))
+    vel = np.maximum(opts.velocity, np.abs(ie.velocity))
+    pos = np.maximum(opts.position, np.abs(ie.position))
+    g, a = sc.imu.gyro, sc.imu.accel
+    bg = np.maximum(opts.gyro_bias, np.hypot(g.bias, g.turn_on_bias))
+    ba = np.maximum(opts.accel_bias, np.hypot(a.bias, a.turn_on_bias))
+    P = np.zeros((n, n))
+    P[:model.n, :model.n] = model.P0(att, vel, pos, bg, ba, p=fix_p)
+    if sc.navigation.vertical == "fixed":
+        P[5, 5] = P[8, 8] = 0.0
+    for name, i in extra.items():
+        sensor, prior, _ = SENSOR_STATES[name]
+        floor = opts.baro_bias if sensor == "baro" else opts.odometer_scale_factor
+        P[i, i] = max(floor, abs(float(streams[sensor][1][prior]))) ** 2
+    return P
+
+
+class _ImuReader:
+    """Rows of /imu/dtheta and /imu/dv read in blocks (the file is read once, in order)."""
+
+    def __init__(self, g, protect):
+        self.protect = protect
+        self.th, self.dv = g["dtheta"], g["dv"]
+        self.n = self.th.shape[0]
+        self.a = self.b = 0
+        self.buf_th = self.buf_dv = None
+
+    def rows(self, k0, k1):
+        """Increments of samples k0 .. k1 - 1 (copies)."""
+        out_th, out_dv = np.empty((k1 - k0, 3)), np.empty((k1 - k0, 3))
+        i = k0
+        while i < k1:
+            if not self.a <= i < self.b:
+                self.a, self.b = i, min(self.n, i + READ_BLOCK)
+                with self.protect():
+                    self.buf_th, self.buf_dv = self.th[self.a:self.b], self.dv[self.a:self.b]
+            j = min(k1, self.b)
+            out_th[i - k0:j - k0] = self.buf_th[i - self.a:j - self.a]
+            out_dv[i - k0:j - k0] = self.buf_dv[i - self.a:j - self.a]
+            i = j
+        return out_th, out_dv
+
+
+def run_filter(path, aiding=None, options=None, progress=False, protect=None):
+    """Filter the rins dataset at ``path`` (format 2 with /imu and /aiding); aiding: the
+    stream names to fuse (default: all in the file). Returns a ``FilterResult`` at the
+    dataset's output rate. Raises DatasetFormatError (one line) for a file it cannot read.
+    protect: a context-manager factory wrapped around every HDF5 call (``rins filter``
+    passes its signal guard's ``protected``, so that a signal ends the run between reads).
+    """
+    from contextlib import nullcontext
+    from filterpy.kalman import KalmanFilter
+    from threadpoolctl import threadpool_limits
+    opts = options or FilterOptions()
+    protect = protect or nullcontext
+    with protect():
+        f, sc, truth_d, aiding, streams = _read_dataset(path, aiding)
+    try:
+        with threadpool_limits(1, user_api="blas"):   # small matrices: threads cost 100x
+            return _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter,
+                        protect)
+    finally:
+        with protect():
+            f.close()
+
+
+def _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter, protect):
+    earth = _earth.from_scenario(sc.earth)
+    dt = sc.dt
+    ref = np.array([sc.site.latitude, sc.site.longitude, sc.site.height])
+    every = sc.output_every
+    n_steps = sc.n_steps
+    nav_cfg = sc.navigation
+    nsub = nav_cfg.samples
+    general = nav_cfg.algorithm != "previous_sample" or nav_cfg.midpoint
+    family = FAMILIES["ignagni" if nav_cfg.algorithm == "ignagni" else "previous"]
+    # a baro-damped channel is the free one to the filter (which fuses the baro itself)
+    free = nav_cfg.vertical != "fixed"
+    vertical = VERTICAL_MODES["free" if free else "fixed"]
+    turntable = from_config(sc.turntable.config())
+
+    # truth at t = 0 in the kernels' terms, then the run's own initial state
+    q_b_n_true = quat_from_dcm(dcm_from_euler(*truth_d["euler"].T))
+    tr0 = {"q_s_n": truth_d["q_s_n"][:1], "v_n": truth_d["v_n"][:1],
+           "dlat": truth_d["lat"][:1] - ref[0], "dlon": truth_d["lon"][:1] - ref[1],
+           "h": truth_d["h"][:1]}
+    state = initial_state(earth, tr0, nav_cfg.initial_errors, ref)
+    imu = _ImuReader(f["imu"], protect)
+    if imu.n != n_steps + 1:
+        raise DatasetFormatError(f"/imu has {imu.n} samples, the scenario {n_steps + 1}")
+    th0, dv0 = imu.rows(0, 1)
+    prev = np.concatenate([th0[0], dv0[0]])
+    hist = new_hist(state, th0[0], dv0[0])
+
+    model, n, extra = _model(sc, aiding, opts)
+    gyro_blocks = [s for name, s in model.blocks if name.startswith("gyro_markov")]
+    accel_blocks = [s for name, s in model.blocks if name.startswith("accel_markov")]
+    taus = {(s.start): proc.tau for (name, s), proc in
+            zip(model.blocks, list(model.gyro_markov) + list(model.accel_markov))}
+    fix_p = _point(state, ref, earth, np.zeros(3), np.eye(3))
+    kf = KalmanFilter(dim_x=n, dim_z=1)
+    kf.x = np.zeros((n, 1))
+    kf.P = _prior(sc, model, n, extra, streams, opts, fix_p)
+    Qc = np.zeros((n, n))
+    eye = np.eye(n)
+    Q = model.Q()
+    b_g, b_a = np.zeros(3), np.zeros(3)
+    markov_hat = {s.start: np.zeros(3) for s in gyro_blocks + accel_blocks}
+    # the sensor states' estimates (fed back like the IMU biases) and random walks
+    sensor_hat = {name: 0.0 for name in extra}
+    sensor_q = {name: float(streams[SENSOR_STATES[name][0]][1][SENSOR_STATES[name][2]]) ** 2
+                if SENSOR_STATES[name][2] else 0.0 for name in extra}
+
+    # the stops: aiding epochs, output epochs, and at most max_step apart, on update
+    # boundaries of the N-sample algorithm
+    def snap(k):
+        return ((np.asarray(k) + nsub - 1) // nsub) * nsub
+    epoch_k = {s: snap(np.rint(streams[s][0]["t"] / dt).astype(np.int64)) for s in aiding}
+    step = max(nsub, int(round(opts.max_step / dt)) // nsub * nsub)
+    stops = np.unique(np.concatenate([np.arange(0, n_steps + 1, every),
+                                      np.arange(0, n_steps + 1, step),
+                                      *epoch_k.values(), [n_steps]]))
+    stops = stops[(stops > 0) & (stops <= n_steps)]
+    cursor = {s: 0 for s in aiding}
+    n_out = sc.n_out
+    rows = np.empty((n_out, STATE_SIZE))
+    sig = np.empty((n_out, n))
+    est_g, est_a = np.zeros((n_out, 3)), np.zeros((n_out, 3))
+    est_sensor = {name: np.zeros(n_out) for name in extra}
+    S_g, S_a = _selector(n, BG, gyro_blocks), _selector(n, BA, accel_blocks)
+    var_g, var_a = np.empty((n_out, 3)), np.empty((n_out, 3))
+    # the navigation states' covariance at each output row, for the NEES (648 bytes a row)
+    P_nav = np.empty((n_out, 9, 9))
+    P_nav[0] = kf.P[:9, :9]
+    rows[0] = state
+    sig[0] = np.sqrt(np.diag(kf.P))
+    var_g[0], var_a[0] = np.diag(S_g @ kf.P @ S_g.T), np.diag(S_a @ kf.P @ S_a.T)
+    updates = {s: 0 for s in aiding}
+    out_buf = np.empty((1, STATE_SIZE))
+    big_every = nsub * (1 << 40)          # the kernels write no rows: the state is read
+    k_prev = 0
+    from tqdm import tqdm
+    bar = tqdm(total=n_steps, unit="sample", unit_scale=True, disable=not progress,
+               desc="filter", leave=False)
+    for k in stops:
+        # 1. mechanize samples k_prev + 1 .. k with the bias estimates removed
+        th, dv = imu.rows(k_prev + 1, k + 1)
+        bg_tot = b_g + sum((markov_hat[s.start] for s in gyro_blocks), np.zeros(3))
+        ba_tot = b_a + sum((markov_hat[s.start] for s in accel_blocks), np.zeros(3))
+        th -= bg_tot * dt
+        dv -= ba_tot * dt
+        v_before = state[4:7].copy()
+        q_before = state[0:4].copy()
+        if general:
+            mechanize_nsample(th, dv, dt, earth, ref, vertical, state, hist, k_prev + 1,
+                              big_every, out_buf, nsub, family, int(nav_cfg.midpoint))
+        else:
+            mechanize(th, dv, dt, earth, ref, vertical, state, prev, k_prev + 1, big_every,
+                      out_buf)
+        T = (k - k_prev) * dt
+        # 2. the covariance over the step
+        C_mid = _mid_dcm(q_before, state[0:4])
+        p = _point(state, ref, earth, (state[4:7] - v_before) / T, C_mid)
+        F = np.zeros((n, n))
+        F[:model.n, :model.n] = model.F(p)
+        G = model.G(p)
+        Qc[:model.n, :model.n] = G @ Q @ G.T
+        for name, i in extra.items():
+            Qc[i, i] = sensor_q[name]
+        kf.F, kf.Q = discretize(F, eye, Qc, T)
+        kf.predict()
+        for s in markov_hat:
+            markov_hat[s] *= np.exp(-T / taus[s])
+        # 3. the measurements of this stop
+        t_k = k * dt
+        fix = None
+        for sname in aiding:
+            ks, block_cfg = epoch_k[sname], streams[sname]
+            while cursor[sname] < ks.shape[0] and ks[cursor[sname]] <= k:
+                i = cursor[sname]
+                cursor[sname] += 1
+                if fix is None:
+                    fix = _fix(state, ref, earth, turntable, t_k, th, dt)
+                block, cfg = block_cfg
+                if sname == "baro":
+                    rws = meas.baro_rows(fix, block, i, cfg, n, extra["baro_bias"],
+                                         sensor_hat["baro_bias"])
+                elif sname == "odometer":
+                    rws = meas.odometer_rows(fix, block, i, cfg, n,
+                                             extra["odometer_scale_factor"],
+                                             sensor_hat["odometer_scale_factor"])
+                else:
+                    rws = meas.ROWS[sname](fix, block, i, cfg, n, vertical=free)
+                for z, H, r in rws:
+                    kf.update(np.array([[z]]), R=np.array([[r]]), H=H[None, :])
+                updates[sname] += len(rws)
+        # 4. feedback and reset
+        x = kf.x[:, 0]
+        if fix is not None and np.any(x):
+            _feedback(state, hist, x, free)
+            b_g += x[BG]
+            b_a += x[BA]
+            for s in markov_hat:
+                markov_hat[s] += x[s:s + 3]
+            for name, i in extra.items():
+                sensor_hat[name] += x[i]
+            kf.x = np.zeros((n, 1))
+        if k % every == 0:
+            j = k // every
+            rows[j] = state
+            sig[j] = np.sqrt(np.maximum(np.diag(kf.P), 0.0))
+            for name in extra:
+                est_sensor[name][j] = sensor_hat[name]
+            est_g[j] = b_g + sum((markov_hat[s.start] for s in gyro_blocks), np.zeros(3))
+            est_a[j] = b_a + sum((markov_hat[s.start] for s in accel_blocks), np.zeros(3))
+            var_g[j] = np.diag(S_g @ kf.P @ S_g.T)
+            var_a[j] = np.diag(S_a @ kf.P @ S_a.T)
+            P_nav[j] = kf.P[:9, :9]
+        bar.update(int(k - k_prev))
+        k_prev = k
+    bar.close()
+    return _result(sc, truth_d, q_b_n_true, rows, sig, P_nav, est_g, est_a, var_g, var_a,
+                   earth, ref, aiding, updates, model, extra, est_sensor, free)
+
+
+def _selector(n, base, blocks):
+    """S (3, n) with S x = the total bias: the constant state plus each Markov state."""
+    S = np.zeros((3, n))
+    S[:, base] = np.eye(3)
+    for s in blocks:
+        S[:, s] = np.eye(3)
+    return S
+
+
+def _mid_dcm(q_a, q_b):
+    """C_s^n at the middle of a step from its end quaternions (normalised mean: the
+    turn over a step is a few degrees at most)."""
+    q_b = q_b if np.dot(q_a, q_b) >= 0 else -q_b
+    q = q_a + q_b
+    return dcm_from_quat(q / np.linalg.norm(q))
+
+
+def _point(state, ref, earth, vdot_n, C_s_n):
+    """The model's ``NavPoint`` at the solution ``state``: f^n = v^n' + (2 omega_ie^n +
+    omega_en^n) x v^n - g^n from the computed velocity's rate vdot_n (3,) [m/s^2]."""
+    from ..core.earth import gravity, radii
+    from ..theory.error_state import NavPoint
+    lat, h, v = ref[0] + state[7], state[9], state[4:7].copy()
+    sL = np.sin(lat)
+    r_m, r_n = radii(earth, sL)
+    W = earth[2]
+    w_ie = np.array([0.0, W * np.cos(lat), W * sL])
+    w_en = np.array([-v[1] / (r_m + h), v[0] / (r_n + h), v[0] * np.tan(lat) / (r_n + h)])
+    f_n = vdot_n + np.cross(2 * w_ie + w_en, v) + np.array([0.0, 0.0, gravity(earth, sL, h)])
+    return NavPoint(lat, h, v, f_n, C_s_n)
+
+
+def _fix(state, ref, earth, turntable, t, th_last, dt):
+    """The ``NavFix`` of the solution at time t: the body attitude from the computed IMU
+    attitude and the commanded table attitude, the body rate from the last sample."""
+    from ..core.earth import radii
+    q_s_n = state[0:4]
+    q_s_b = turntable.q_s_b(np.array([t]))[0]
+    C_b_n = dcm_from_quat(quat_multiply(q_s_n, quat_conj(q_s_b)))
+    C_s_b = dcm_from_quat(q_s_b)
+    # omega_ib^b = C_s^b omega_is^s - omega_bs^b (the table's own rate, by difference)
+    w_is_s = th_last[-1] / dt
+    q_lo = turntable.q_s_b(np.array([t - dt]))[0]
+    w_bs_s = rotvec_from_quat(quat_multiply(quat_conj(q_lo), q_s_b)) / dt
+    w_ib_b = C_s_b @ (w_is_s - w_bs_s)
+    lat, h, v = ref[0] + state[7], state[9], state[4:7].copy()
+    W = earth[2]
+    w_ie_n = np.array([0.0, W * np.cos(lat), W * np.sin(lat)])
+    w_eb_b = w_ib_b - C_b_n.T @ w_ie_n
+    return meas.NavFix(lat, ref[1] + state[8], h, v, C_b_n, w_eb_b, earth)
+
+
+def _feedback(state, hist, x, free):
+    """Correct the solution by the estimated errors x (computed minus true): the attitude
+    q_s_n <- q(phi) q_s_n, v -= dv, the position -= (dL, dlam, dh); the N-sample kernel's
+    history of the previous velocity and position moves with them."""
+    q = quat_multiply(quat_from_rotvec_np(x[0:3]), state[0:4])
+    state[0:4] = q / np.linalg.norm(q)
+    dv = x[3:6].copy()
+    dpos = x[6:9].copy()
+    if not free:
+        dv[2] = 0.0
+        dpos[2] = 0.0
+    state[4:7] -= dv
+    state[7:10] -= dpos
+    hist[6:9] -= dv
+    hist[9:12] -= dpos
+
+
+def _result(sc, truth_d, q_b_n_true, rows, sig, P_nav, est_g, est_a, var_g, var_a, earth,
+            ref, aiding, updates, model, extra, est_sensor, free):
+    """The ``FilterResult``: the solution against the dataset's truth, the sigmas, NEES."""
+    t = truth_d["t"]
+    q_s_b_true = quat_multiply(quat_conj(q_b_n_true), truth_d["q_s_n"])
+    truth = {"q_s_n": truth_d["q_s_n"], "v_n": truth_d["v_n"], "h": truth_d["h"],
+             "dlat": truth_d["lat"] - ref[0], "dlon": truth_d["lon"] - ref[1],
+             "q_b_n": q_b_n_true}
+    q_b_n = quat_multiply(rows[:, 0:4], quat_conj(q_s_b_true))
+    nav = {"q_s_n": rows[:, 0:4], "v_n": rows[:, 4:7], "h": rows[:, 9],
+           "dlat": rows[:, 7], "dlon": rows[:, 8], "q_b_n": q_b_n}
+    error = navigation_errors(truth, nav, earth, ref[0], ref[1])
+    nav_out = {"lat": ref[0] + rows[:, 7], "lon": ref[1] + rows[:, 8], "h": rows[:, 9],
+               "v_n": rows[:, 4:7], "q_s_n": rows[:, 0:4],
+               "euler": np.stack(euler_from_quat(q_b_n), -1),
+               "turntable_angle": truth_d["turntable_angle"],
+               "turntable_angles": truth_d["turntable_angles"]}
+    e = np.concatenate([error["phi"], error["dv"], error["dlat"][:, None],
+                        error["dlon"][:, None], error["dh"][:, None]], axis=1)
+    keep = np.arange(9) if free else np.array([0, 1, 2, 3, 4, 6, 7])
+    Pk = P_nav[:, keep][:, :, keep]
+    ek = e[:, keep]
+    nees = np.einsum("ni,ni->n", ek, np.linalg.solve(Pk, ek[:, :, None])[:, :, 0])
+    sigma = {"phi": sig[:, 0:3], "dv": sig[:, 3:6], "dlat": sig[:, 6], "dlon": sig[:, 7],
+             "dh": sig[:, 8], "gyro_bias": np.sqrt(np.maximum(var_g, 0.0)),
+             "accel_bias": np.sqrt(np.maximum(var_a, 0.0))}
+    names = model.names + tuple(extra)
+    estimate = {"gyro_bias": est_g, "accel_bias": est_a, **est_sensor}
+    for name, i in extra.items():
+        sigma[name] = sig[:, i]
+    return FilterResult(sc, t, {k: v for k, v in truth_d.items() if k != "t"}, nav_out, error,
+                        sigma, estimate, nees, keep.shape[0],
+                        aiding, updates, names)

@@ -1,0 +1,402 @@
+"""Logged trajectories for ``trajectory: {file: PATH, frame: enu|ned}``: reading, unit
+conversion and the checks that a smooth vehicle could have made the log.
+
+Formats (docs/motion.md, "Logged trajectories"):
+
+* CSV with one header row of names and units in brackets,
+  ``t [s],lat [deg],lon [deg],h [m],heading [deg],pitch [deg],roll [deg]`` and optionally
+  ``vE [m/s],vN [m/s],vU [m/s]``, in any order; any unit of the scenario vocabulary
+  (``rins.config.units``) of the right kind (``lat [rad]``, ``t [min]``, ``vN [kn]``).
+  With ``frame: ned`` the attitude columns are ``yaw, pitch, roll`` of a
+  forward-right-down body in North-East-Down and the velocities ``vN, vE, vD``.
+* HDF5 with the same names as 1-d datasets at the root, each with a ``units`` attribute;
+  or a rins dataset (``/truth``: t, lat, lon, h, euler, v_n, in rins's frames).
+
+The yaw, pitch and roll of a forward-right-down body in NED are rins's heading, pitch and
+roll (docs/conventions.md: the same three rotations in the same order, yaw about down from
+North towards East, pitch nose up, roll right side down), so ``frame: ned`` renames the
+angles and turns vD into vU = -vD.
+
+Checks, each a one-line ``ScenarioError`` on ``trajectory.file`` naming the file, the line
+(CSV, the header being line 1) or row (HDF5, from 0) and the column: a missing file, a
+column missing, unknown or without units, fewer than MIN_ROWS rows, a value that is not a
+finite number, times not increasing, a gap (an interval above GAP_FACTOR times the median
+one), a jump (a position step needing more than MAX_ACCEL, an attitude step needing more
+than MAX_ANGULAR_ACCEL: what no ship, car or aircraft does between two rows), |lat| or
+|pitch| of 89 deg or more.
+"""
+import csv
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .. import earth as _earth
+from ..exceptions import ScenarioError
+
+MIN_ROWS = 6                 # a quintic spline needs six points
+GAP_FACTOR = 2.0             # an interval longer than this times the median one is a gap
+MAX_ACCEL = 100.0            # m/s^2 (about 10 g): beyond ships, cars and most aircraft
+MAX_ANGULAR_ACCEL = 20.0     # rad/s^2: a fighter's roll acceleration is a few rad/s^2
+MAX_ABS_ANGLE = math.radians(89.0)   # latitude (longitude) and pitch (Euler) singularities
+
+KINDS = {"t": "time", "lat": "angle", "lon": "angle", "h": "length", "heading": "angle",
+         "yaw": "angle", "pitch": "angle", "roll": "angle", "vE": "velocity",
+         "vN": "velocity", "vU": "velocity", "vD": "velocity"}
+FRAMES = {
+    "enu": (("t", "lat", "lon", "h", "heading", "pitch", "roll"), ("vE", "vN", "vU")),
+    "ned": (("t", "lat", "lon", "h", "yaw", "pitch", "roll"), ("vN", "vE", "vD")),
+}
+_HEADER = re.compile(r"^\s*([A-Za-z_]\w*)\s*(?:\[(.*)\])?\s*$")
+
+
+@dataclass(frozen=True)
+class TrajectoryLog:
+    """A checked log in SI units, ENU and rins's body frame.
+
+    path: the file; t (n,) [s] since the first row (t0 [s] its time in the file);
+    lat0, lon0 [rad] the first row's position, dlat, dlon (n,) [rad] offsets from it,
+    h (n,) [m]; heading (unwrapped: continuous through North), pitch, roll (n,) [rad],
+    C_b^n = Rz(-heading) Rx(pitch) Ry(roll); v_n (n, 3) [m/s ENU] or None; where: how
+    rows are named in messages ('line' for CSV, counted from the header's line 1, or
+    'row' for HDF5, from 0) and the offset of the first data row."""
+    path: str
+    t: np.ndarray
+    t0: float
+    lat0: float
+    lon0: float
+    dlat: np.ndarray
+    dlon: np.ndarray
+    h: np.ndarray
+    heading: np.ndarray
+    pitch: np.ndarray
+    roll: np.ndarray
+    v_n: object
+    where: tuple = ("line", 2)
+
+    @property
+    def span(self):
+        """Time [s] from the first row to the last."""
+        return float(self.t[-1])
+
+    def row_name(self, i):
+        """'line 12' / 'row 10' of data row i (0-based)."""
+        return f"{self.where[0]} {i + self.where[1]}"
+
+
+def _fail(path, key, expected):
+    # the file's name again at the end: the value of a long path is cut in the message
+    raise ScenarioError(key, str(path), f"{expected} (in '{Path(path).name}')")
+
+
+def column_factor(path, key, name, unit, kind):
+    """SI factor of one column's unit (e.g. 'deg' -> pi/180), or a one-line error."""
+    # imported here: rins.config imports this module (trajectory.file) and would be half
+    # initialised when this one is imported first
+    from ..config.units import parse_quantity
+    if unit is None or not unit.strip():
+        _fail(path, key, f"a unit for column '{name}' (write it in brackets: "
+                         f"'{name} [{ {'time': 's', 'angle': 'deg', 'length': 'm'}.get(kind, 'm/s')}]')")
+    try:
+        return parse_quantity(f"1 {unit.strip()}", kind, key)
+    except ScenarioError:
+        _fail(path, key, f"a unit of {kind.replace('_', ' ')} for column '{name}', got "
+                         f"'[{unit.strip()}]'")
+
+
+def parse_header(path, key, cells, required, optional, kinds=None):
+    """{name: (column index, SI factor)} of a CSV header row, checked against the names
+    required and optional (a group of optional names comes all or none); kinds: units
+    kinds of names beyond KINDS."""
+    kinds = {**KINDS, **(kinds or {})}
+    cols = {}
+    allowed = tuple(required) + tuple(optional)
+    for i, cell in enumerate(cells):
+        m = _HEADER.match(cell)
+        name = m.group(1) if m else cell.strip()
+        if not m or name not in allowed:
+            _fail(path, key, f"columns {', '.join(allowed[:len(required)])} (and optionally "
+                             f"{', '.join(optional)}) with units in brackets; column {i + 1} "
+                             f"is '{cell.strip()}'")
+        if name in cols:
+            _fail(path, key, f"each column once; '{name}' appears twice")
+        cols[name] = (i, column_factor(path, key, name, m.group(2), kinds[name]))
+    for name in required:
+        if name not in cols:
+            _fail(path, key, f"a column '{name}' (have {', '.join(cols) or 'none'})")
+    given = [n for n in optional if n in cols]
+    if given and len(given) != len(optional) and len(optional) == 3:
+        _fail(path, key, f"all of {', '.join(optional)} or none (have {', '.join(given)})")
+    return cols
+
+
+def read_csv_columns(path, key, required, optional, kinds=None):
+    """The columns of a CSV file as SI float arrays {name: (n,)}, the header checked by
+    ``parse_header``; a cell that is not a number names its line and column."""
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            rows = list(csv.reader(f))
+    except FileNotFoundError:
+        _fail(path, key, "an existing file (no such file)")
+    except (OSError, UnicodeDecodeError) as exc:
+        _fail(path, key, f"a readable text file ({getattr(exc, 'strerror', None) or exc})")
+    while rows and not any(c.strip() for c in rows[-1]):
+        rows.pop()
+    if not rows:
+        _fail(path, key, "a header row of names with units, such as 't [s],lat [deg],...' "
+                         "(the file is empty)")
+    cols = parse_header(path, key, rows[0], required, optional, kinds)
+    n = len(rows) - 1
+    width = len(rows[0])
+    if all(len(row) == width for row in rows):
+        try:
+            # numpy converts a well-formed file 10x faster than the loop below, which is
+            # there to name the line and column of what it cannot read
+            data = np.array(rows[1:], dtype=float).reshape(n, width)
+            return {name: data[:, i] * factor for name, (i, factor) in cols.items()}
+        except ValueError:
+            pass
+    out = {name: np.empty(n) for name in cols}
+    for r, row in enumerate(rows[1:]):
+        if len(row) != width:
+            _fail(path, key, f"{width} cells on every row; line {r + 2} has {len(row)}")
+        for name, (i, factor) in cols.items():
+            try:
+                out[name][r] = float(row[i]) * factor
+            except ValueError:
+                _fail(path, key, f"numbers; line {r + 2}, column '{rows[0][i].strip()}' is "
+                                 f"'{row[i].strip()}'")
+    return out
+
+
+def _read_hdf5(path, key, frame):
+    import h5py
+    required, optional = FRAMES[frame]
+    try:
+        f = h5py.File(path, "r")
+    except OSError as exc:
+        _fail(path, key, f"a readable HDF5 file ({' '.join(str(exc).split())})")
+    with f:
+        if "truth" in f and "format" in f.attrs:
+            if frame != "enu":
+                _fail(path, key, "frame: enu for a rins dataset (its /truth is ENU)")
+            g = f["truth"]
+            for name in ("t", "lat", "lon", "h", "euler"):
+                if name not in g:
+                    _fail(path, key, f"a rins dataset with /truth/{name}")
+            e = g["euler"][()]
+            out = {"t": g["t"][()], "lat": g["lat"][()], "lon": g["lon"][()], "h": g["h"][()],
+                   "heading": e[:, 0], "pitch": e[:, 1], "roll": e[:, 2]}
+            if "v_n" in g:
+                v = g["v_n"][()]
+                out.update(vE=v[:, 0], vN=v[:, 1], vU=v[:, 2])
+            return out
+        out = {}
+        for name in required + optional:
+            if name not in f:
+                if name in optional:
+                    continue
+                _fail(path, key, f"a dataset '/{name}' (HDF5 logs hold t, lat, lon, h, "
+                                 f"{', '.join(required[4:])} with 'units' attributes)")
+            ds = f[name]
+            unit = ds.attrs.get("units")
+            if isinstance(unit, bytes):
+                unit = unit.decode()
+            factor = column_factor(path, key, f"/{name}", unit, KINDS[name])
+            a = np.asarray(ds[()], dtype=float).ravel()
+            out[name] = a * factor
+        given = [n for n in optional if n in out]
+        if given and len(given) != len(optional):
+            _fail(path, key, f"all of {', '.join(optional)} or none (have {', '.join(given)})")
+        lengths = {n: a.shape[0] for n, a in out.items()}
+        if len(set(lengths.values())) > 1:
+            _fail(path, key, f"datasets of one length (have {lengths})")
+        return out
+
+
+def read_trajectory(path, frame="enu", key="trajectory.file", jumps=True):
+    """The checked ``TrajectoryLog`` of the file at ``path`` (CSV, or HDF5 by its
+    extension .h5/.hdf5/.hdf), ``frame`` 'enu' or 'ned'; errors are one-line
+    ``ScenarioError``s on ``key``; jumps: check for jumps (not for a log that is
+    smoothed: its noise would read as jumps, and a step shows in its residual)."""
+    path = Path(path)
+    if not path.is_file():
+        _fail(path, key, "an existing file (no such file)" if not path.exists() else
+              "a file, not a folder")
+    hdf5 = path.suffix.lower() in (".h5", ".hdf5", ".hdf")
+    if hdf5:
+        cols = _read_hdf5(path, key, frame)
+        where = ("row", 0)
+    else:
+        cols = read_csv_columns(path, key, *FRAMES[frame])
+        where = ("line", 2)
+    if frame == "ned":
+        cols["heading"] = cols.pop("yaw")
+        if "vD" in cols:
+            cols["vU"] = -cols.pop("vD")
+    return check_log(path, key, cols, where, jumps)
+
+
+def check_log(path, key, cols, where=("line", 2), jumps=True):
+    """``TrajectoryLog`` of SI ENU columns {t, lat, lon, h, heading, pitch, roll[, vE, vN,
+    vU]}, after the checks of the module docstring (the jumps only with ``jumps``)."""
+    def at(i, name):
+        return f"{where[0]} {i + where[1]}, column '{name}'"
+    t = cols["t"]
+    n = t.shape[0]
+    if n < MIN_ROWS:
+        _fail(path, key, f"at least {MIN_ROWS} rows (a quintic spline through them); "
+                         f"got {n}")
+    for name, a in cols.items():
+        bad = np.flatnonzero(~np.isfinite(a))
+        if bad.size:
+            _fail(path, key, f"finite numbers; {at(bad[0], name)} is {a[bad[0]]}")
+    dt = np.diff(t)
+    bad = np.flatnonzero(dt <= 0)
+    if bad.size:
+        i = bad[0] + 1
+        _fail(path, key, f"increasing times; {at(i, 't')} is {t[i]:.9g} s, not after "
+                         f"{t[i - 1]:.9g} s")
+    med = float(np.median(dt))
+    bad = np.flatnonzero(dt > GAP_FACTOR * med)
+    if bad.size:
+        i = bad[0] + 1
+        _fail(path, key, f"rows without gaps; {at(i, 't')}: {dt[i - 1]:.6g} s after the row "
+                         f"before, more than {GAP_FACTOR:g} times the median interval "
+                         f"{med:.6g} s")
+    for name in ("lat", "pitch"):
+        bad = np.flatnonzero(np.abs(cols[name]) >= MAX_ABS_ANGLE)
+        if bad.size:
+            _fail(path, key, f"|{name}| below 89 deg; {at(bad[0], name)} is "
+                             f"{math.degrees(cols[name][bad[0]]):.6g} deg")
+    lat0, lon0 = float(cols["lat"][0]), float(cols["lon"][0])
+    dlat, dlon = cols["lat"] - lat0, cols["lon"] - lon0
+    # a longitude that crosses the antimeridian is continuous, not a jump of 2 pi
+    dlon = np.unwrap(dlon)
+    heading = np.unwrap(cols["heading"])
+    e = _earth.wgs84()
+    r_m, r_n = _earth.radii_array(e, np.sin(cols["lat"]))
+    north = dlat * (r_m + cols["h"])
+    east = dlon * (r_n + cols["h"]) * np.cos(cols["lat"])
+    if jumps:
+        for names, series, limit, unit in (
+                (("lat", "lon"), (north, east), MAX_ACCEL, "m/s^2"),
+                (("h",), (cols["h"],), MAX_ACCEL, "m/s^2"),
+                (("heading",), (heading,), MAX_ANGULAR_ACCEL, "rad/s^2"),
+                (("pitch",), (cols["pitch"],), MAX_ANGULAR_ACCEL, "rad/s^2"),
+                (("roll",), (cols["roll"],), MAX_ANGULAR_ACCEL, "rad/s^2")):
+            for name, y in zip(names, series):
+                # second divided difference: the acceleration the step needs
+                acc = 2.0 * np.diff(np.diff(y) / dt) / (dt[1:] + dt[:-1])
+                worst = int(np.argmax(np.abs(acc)))
+                if abs(acc[worst]) > limit:
+                    # the row of the largest second difference: a lone step's own row
+                    i = worst + 1
+                    _fail(path, key, f"a path a vehicle can follow; a jump at {at(i, name)}: "
+                                     f"{abs(acc[worst]):.3g} {unit} between rows, above "
+                                     f"{limit:g} {unit}")
+    v_n = None
+    if "vE" in cols:
+        v_n = np.column_stack([cols["vE"], cols["vN"], cols["vU"]])
+    return TrajectoryLog(str(path), t - t[0], float(t[0]), lat0, lon0, dlat, dlon,
+                         cols["h"], heading, cols["pitch"], cols["roll"], v_n, where)
+
+
+def write_csv(path, t, lat, lon, h, euler, v_n=None):
+    """Write a log in the CSV format read here (ENU; t [s], lat, lon, heading, pitch,
+    roll [deg], h [m], velocities [m/s]), every value to 17 significant digits so that
+    it reads back to the same bits (the round-trip test, tools/logged_round_trip.py)."""
+    cols = [("t [s]", t), ("lat [deg]", np.degrees(lat)), ("lon [deg]", np.degrees(lon)),
+            ("h [m]", h), ("heading [deg]", np.degrees(euler[:, 0])),
+            ("pitch [deg]", np.degrees(euler[:, 1])), ("roll [deg]", np.degrees(euler[:, 2]))]
+    if v_n is not None:
+        cols += [("vE [m/s]", v_n[:, 0]), ("vN [m/s]", v_n[:, 1]), ("vU [m/s]", v_n[:, 2])]
+    data = np.column_stack([c[1] for c in cols])
+    np.savetxt(path, data, delimiter=",", header=",".join(c[0] for c in cols), comments="",
+               fmt="%.17g")
+
+
+def scenario_log(r, source):
+    """The trajectory block of a scenario with ``trajectory.file``: reads
+    trajectory.file and trajectory.frame through the scenario reader ``r``, refuses the
+    sections a file replaces (site, attitude: the file's first row is the start) and
+    returns a ``ScenarioLog``. A relative
+    path is taken from the scenario file's folder (the working folder for a string)."""
+    written = r("trajectory.file")
+    frame = r("trajectory.frame") if r.has("trajectory.frame") else "enu"
+    # (speed, segments and ship motion are refused when set, by apply_log: the effective
+    # text holds their defaults)
+    for k in ("site", "attitude"):
+        if r.has(k):
+            raise ScenarioError(k, r.raw[k], "nothing with trajectory.file (the file's first row "
+                                         "is the start position and attitude, its rows the "
+                                         "motion)")
+    p = Path(written).expanduser()
+    if not p.is_absolute() and source and source != "<string>" and Path(source).exists():
+        p = Path(source).resolve().parent / p
+    p = p.resolve()
+    # the effective text (Scenario.text, stored in datasets) names the file by its
+    # resolved path, so that the scenario reads back from anywhere (rins mechanize)
+    r.effective["trajectory"]["file"] = str(p)
+    smoothing = r("trajectory.smoothing") if r.has("trajectory.smoothing") else 0.0
+    log = read_trajectory(p, frame, jumps=not smoothing)
+    step = float(np.median(np.diff(log.t)))
+    if smoothing and not 2.0 * step <= smoothing <= 0.5 * log.span:
+        r.fail("trajectory.smoothing", f"0 s, or a knot spacing from two row intervals "
+                                       f"({2 * step:.6g} s) to half the file's span "
+                                       f"({0.5 * log.span:.6g} s)")
+    return ScenarioLog(str(p), frame, log, smoothing)
+
+
+@dataclass(frozen=True)
+class ScenarioLog:
+    """What ``scenario_log`` read: the resolved path, the frame, the ``TrajectoryLog``, the
+    smoothing [s] (0: none)."""
+    path: str
+    frame: str
+    log: TrajectoryLog
+    smoothing: float = 0.0
+
+    @property
+    def site(self):
+        """The ``Site`` of the file's first row."""
+        from ..config.records import Site
+        return Site(self.log.lat0, self.log.lon0, float(self.log.h[0]))
+
+    @property
+    def attitude(self):
+        """The ``Attitude`` of the file's first row."""
+        from ..config.records import Attitude
+        lg = self.log
+        return Attitude(float(lg.heading[0]), float(lg.pitch[0]), float(lg.roll[0]))
+
+
+def apply_log(r, trajectory, logged, earth_cfg, duration):
+    """``trajectory`` (a ``TrajectoryConfig``) with the file of ``logged`` (a
+    ``ScenarioLog``; None: ``trajectory`` as it is) and its residual; refuses the motion keys a file replaces when they
+    are set (speed, segments, ship motion amplitudes) and a duration beyond the file's
+    span (the run may end before the log does, never after)."""
+    import dataclasses
+    from .. import earth as _earth
+    from ..truth.logged import LoggedVehicle
+    if logged is None:
+        return trajectory
+    path, frame, log = logged.path, logged.frame, logged.log
+    if trajectory.speed:
+        r.fail("trajectory.speed", "0 m/s with trajectory.file (the file gives the motion)")
+    if trajectory.segments:
+        r.fail("trajectory.segments", "no segments with trajectory.file (the file gives the "
+                                      "motion)")
+    if trajectory.ship_motion:
+        name = trajectory.ship_motion[0][0]
+        r.fail(f"trajectory.ship_motion.{name}.amplitude", "no ship motion with "
+                                                           "trajectory.file (the file gives "
+                                                           "the motion)")
+    if duration > log.span * (1.0 + 1e-12):
+        r.fail("duration", f"at most the span of trajectory.file ({log.span:.9g} s from its "
+                           "first row to its last)")
+    vehicle = LoggedVehicle(log, _earth.from_scenario(earth_cfg), smoothing=logged.smoothing)
+    return dataclasses.replace(trajectory, file=path, frame=frame, smoothing=logged.smoothing,
+                               residual=tuple(vehicle.residual.items()))

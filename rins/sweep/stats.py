@@ -1,0 +1,109 @@
+"""Statistics of a sweep: the Monte Carlo spread per grid point (and per output time with
+``--series``), and the linear covariance of the same scenario beside it.
+
+Per grid point, over its runs that succeeded (empty status): ``mean``, ``std`` (sample
+standard deviation, ddof = 1; NaN below two runs) and the percentiles ``p5``, ``p50``,
+``p95`` (numpy's linear interpolation) of each summary column and, with series, of each
+error series at each output time. Units are the columns' own (SI: m, rad, m/s).
+
+The linear covariance is ``rins.theory.stochastic.covariance_for_scenario``: the
+static-base error model of Eq. (1) driven through C_s^n(t) by the bias instability
+(Gauss-Markov or the flicker-like sum), the turn-on biases (random constants in the s
+frame, ``turn_on=True``) and the white noise (ARW, VRW) of the point's scenario; it gives
+the 1-sigma of dV_E, dV_N, dL, phi_E, phi_N, phi_U and dlambda. It applies to a static
+vehicle on a none/continuous table about z with an ideal mechanism; elsewhere its
+columns are NaN and ``linear_reason`` says why. The random terms it leaves out (bias
+random walk, quantization, encoder noise) are listed in ``not_modelled`` when the
+scenario has them.
+"""
+import numpy as np
+
+STATS = ("mean", "std", "p5", "p50", "p95")
+PERCENTILES = {"p5": 5.0, "p50": 50.0, "p95": 95.0}
+#: linear-covariance 1-sigma per summary column: (P index per component, or None)
+LINEAR = {"final_dlat": (2,), "final_dlon": (6,), "final_phi": (3, 4, 5),
+          "final_dv": (0, 1, None)}
+#: the same for the error series (their names in rins.nav.error_series)
+LINEAR_SERIES = {"dlat": (2,), "dlon": (6,), "phi": (3, 4, 5), "dv": (0, 1, None)}
+
+
+def spread(values):
+    """{stat: array} over axis 0 of ``values`` (n, ...): STATS, NaN where undefined."""
+    values = np.asarray(values, dtype=float)
+    n = values.shape[0]
+    shape = values.shape[1:]
+    nan = np.full(shape, np.nan)
+    if n == 0:
+        return {s: nan.copy() for s in STATS}
+    out = {"mean": values.mean(axis=0),
+           "std": values.std(axis=0, ddof=1) if n > 1 else nan.copy()}
+    for name, q in PERCENTILES.items():
+        out[name] = np.percentile(values, q, axis=0)
+    return out
+
+
+def per_point(columns, point, ok, n_points):
+    """{column: {stat: (n_points, ...)}} of the summary ``columns`` ({name: (runs, ...)}),
+    runs grouped by ``point`` (runs,), only where ``ok`` (runs,) holds; and n (n_points,)."""
+    out = {}
+    n = np.array([int(np.sum(ok & (point == p))) for p in range(n_points)])
+    for name, values in columns.items():
+        values = np.asarray(values, dtype=float)
+        rows = [spread(values[ok & (point == p)]) for p in range(n_points)]
+        out[name] = {s: np.stack([r[s] for r in rows]) for s in STATS}
+    return out, n
+
+
+def not_modelled(sc):
+    """The random sensor terms of ``sc`` that the linear covariance leaves out."""
+    out = []
+    for sensor in ("gyro", "accel"):
+        s = getattr(sc.imu, sensor)
+        for term in ("bias_random_walk", "quantization"):
+            if np.any(np.asarray(getattr(s, term)) != 0):
+                out.append(f"imu.{sensor}.{term}")
+    if np.any(np.asarray(sc.turntable.encoder_noise) != 0):
+        out.append("turntable.encoder.noise")
+    return out
+
+
+def linear_reason(sc):
+    """Why the linear covariance does not apply to ``sc`` (None when it does)."""
+    if sc is None:
+        return "the grid point's values do not make a valid scenario (see its runs' status)"
+    if sc.trajectory.moving:
+        return "a moving vehicle (the covariance model is the static-base Eq. (1))"
+    if not sc.turntable.closed_form:
+        return ("a turntable other than an ideal none/continuous table about z (the "
+                "covariance model turns the biases by Rz(alpha0 + omega_c t))")
+    return None
+
+
+def linear_sigma(sc, t):
+    """{LINEAR_SERIES name: (len(t), ...) 1-sigma} of the linear covariance at times t [s]
+    (rad, m/s; NaN for dV_U, not modelled), or None where ``linear_reason(sc)``."""
+    if linear_reason(sc) is not None:
+        return None
+    from ..theory.stochastic import covariance_for_scenario
+    P = covariance_for_scenario(sc, np.asarray(t, dtype=float), turn_on=True)["P"]
+    diag = np.sqrt(np.maximum(np.einsum("tii->ti", P), 0.0))
+    out = {}
+    for name, idx in LINEAR_SERIES.items():
+        cols = [diag[:, i] if i is not None else np.full(len(t), np.nan) for i in idx]
+        out[name] = cols[0] if len(cols) == 1 else np.stack(cols, axis=-1)
+    return out
+
+
+def linear_final(point_scenarios):
+    """({LINEAR column: (n_points, ...)}, reason per point ('' where it applies)) at each
+    point scenario's final time."""
+    out = {name: [] for name in LINEAR}
+    reasons = []
+    for sc in point_scenarios:
+        sig = None if sc is None else linear_sigma(sc, [0.0, sc.duration])
+        reasons.append(linear_reason(sc) or "")
+        for name, series in zip(LINEAR, LINEAR_SERIES):
+            width = len(LINEAR[name])
+            out[name].append(np.full(width, np.nan) if sig is None and width > 1 else
+                             np.nan if sig is None else sig[series][-1])
+    return {k: np.array(v, dtype=float) for k, v in out.items()}, reasons

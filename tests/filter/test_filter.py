@@ -1,0 +1,241 @@
+"""The reference filter (rins.filter): its feedback against the perturbation of the initial state, and its estimates against physics the
+filter does not contain (the gyrocompass limit eps_E / (omega_ie cos L), the observability
+that table rotation gives), its NEES against the chi-square distribution; the command's
+output layout and its one-line refusals."""
+import h5py
+import numpy as np
+import pytest
+from scipy.stats import chi2
+
+from rins.cli import main
+from rins.config import load_scenario, parse_scenario, with_overrides
+from rins.constants import DEG_RAD
+from rins.dataset import DatasetWriter
+from rins.earth import OMEGA_IE, metres_per_radian, wgs84
+from rins.filter import run_filter
+from rins.filter.kalman import _feedback
+from rins.nav.state import initial_state, new_hist
+from rins.simulation import simulate
+from tests.helpers import SCENARIOS
+
+ARCMIN = DEG_RAD / 60.0
+
+
+def _dataset(sc, path):
+    with DatasetWriter(path, sc, force=True, imu=True) as w:
+        simulate(sc, sink=w.sink, imu_sink=w.imu_sink, aiding_sink=w.aiding_sink)
+    return path
+
+
+def test_feedback_undoes_the_perturbation_of_the_initial_state():
+    # initial_state perturbs the truth by phi, dv, dpos (computed minus true); feeding the
+    # same errors back must give the truth again (to round-off)
+    earth = wgs84()
+    ref = np.array([0.5, 1.8, 10.0])
+    q = np.array([0.9, 0.1, -0.2, 0.3])
+    truth0 = {"q_s_n": (q / np.linalg.norm(q))[None], "v_n": np.array([[3.0, -2.0, 0.5]]),
+              "dlat": np.array([1e-4]), "dlon": np.array([-2e-4]), "h": np.array([12.0])}
+
+    class Init:
+        attitude = np.array([1e-3, -2e-3, 5e-3])
+        velocity = np.array([0.1, -0.2, 0.3])
+        position = np.array([5.0, -3.0, 2.0])
+
+    state = initial_state(earth, truth0, Init, ref)
+    north_m, east_m = metres_per_radian(earth, ref[0] + 1e-4, 12.0)
+    x = np.concatenate([Init.attitude, Init.velocity, [Init.position[1] / north_m,
+                                                       Init.position[0] / east_m,
+                                                       Init.position[2]]])
+    hist = new_hist(state)
+    _feedback(state, hist, x, free=True)
+    d = state[0:4] - truth0["q_s_n"][0]
+    # the rotation vectors compose to second order (|phi|^2 ~ 3e-5): exp(phi) exp(-phi) = I
+    assert np.max(np.abs(d)) < 1e-12
+    np.testing.assert_allclose(state[4:7], truth0["v_n"][0], atol=1e-14)
+    np.testing.assert_allclose(state[7:9], [1e-4, -2e-4], atol=1e-15)
+    np.testing.assert_allclose(state[9], 12.0, atol=1e-12)
+    np.testing.assert_allclose(hist[6:9], truth0["v_n"][0], atol=1e-14)
+
+
+@pytest.fixture(scope="module")
+def static_runs(tmp_path_factory):
+    """The filter on scenarios/filter-static.yaml for the three tables of issue 12."""
+    folder = tmp_path_factory.mktemp("filter")
+    base = load_scenario(SCENARIOS / "filter-static.yaml")
+    tables = {"none": ["turntable.scheme=none"],
+              "continuous": ["turntable.scheme=continuous", "turntable.rate=5 deg/s"],
+              "four_position": ["turntable.scheme=four_position", "turntable.dwell=5 min"]}
+    out = {}
+    for name, over in tables.items():
+        sc = with_overrides(base, over)
+        path = _dataset(sc, folder / f"{name}.h5")
+        out[name] = (sc, path, run_filter(path))
+    return out
+
+
+def test_without_rotation_heading_sits_at_the_gyrocompass_limit(static_runs):
+    sc, _, r = static_runs["none"]
+    # heading 0, no table angle: the IMU's x axis points East
+    eps_E = sc.imu.gyro.bias[0]
+    limit = eps_E / (OMEGA_IE * np.cos(sc.site.latitude))
+    phi_U, sigma = r.error["phi"][-1, 2], r.sigma["phi"][-1, 2]
+    # phi_E' = ... - phi_U Omega cos L - eps_E = 0 at rest: phi_U = -eps_E / (Omega cos L)
+    assert phi_U < 0
+    assert abs(abs(phi_U) / limit - 1.0) < 0.2
+    # and the filter says so: its heading sigma is that of the unseparated bias
+    assert abs(phi_U) < 3 * sigma
+    assert sigma > 0.8 * limit
+    # the east gyro bias stays at its prior, the north one is estimated
+    s0, s1 = r.sigma["gyro_bias"][0], r.sigma["gyro_bias"][-1]
+    assert s1[0] > 0.95 * s0[0]
+    assert s1[1] < 0.5 * s0[1]
+
+
+@pytest.mark.parametrize("table", ["continuous", "four_position"])
+def test_rotation_brings_heading_below_one_arcmin(static_runs, table):
+    _, _, r = static_runs[table]
+    phi_U, sigma = r.error["phi"][-1, 2], r.sigma["phi"][-1, 2]
+    assert abs(phi_U) < 1 * ARCMIN
+    assert abs(phi_U) < 3 * sigma
+    assert sigma < 0.5 * ARCMIN
+
+
+def test_four_position_makes_the_level_gyro_biases_observable(static_runs):
+    s0 = static_runs["four_position"][2].sigma["gyro_bias"][0]
+    s1 = static_runs["four_position"][2].sigma["gyro_bias"][-1]
+    assert np.all(s1[:2] <= s0[:2] / 3)
+    # continuous rotation cancels their effect on the navigation without estimating them
+    c0 = static_runs["continuous"][2].sigma["gyro_bias"][0]
+    c1 = static_runs["continuous"][2].sigma["gyro_bias"][-1]
+    assert np.all(c1[:2] > 0.9 * c0[:2])
+
+
+def test_car_nees_and_the_outage(tmp_path):
+    # 3 seeds of the car: the per-epoch average of 3 NEES of 9 states is chi2(27)/3 for a
+    # consistent filter; a filter whose sigma were off by 1.5x would put almost every
+    # epoch outside its 95 % band, a consistent one about 5 % (correlated in time, so the
+    # fraction's spread is wider than binomial: at least 80 % inside is asked)
+    base = load_scenario(SCENARIOS / "filter-car.yaml")
+    seeds = 3
+    outage = base.aiding.gnss.outages[0]
+    nees = []
+    for seed in range(seeds):
+        r = run_filter(_dataset(with_overrides(base, [f"seed={seed + 100}"]),
+                                tmp_path / f"car{seed}.h5"))
+        nees.append(r.nees[1:])
+        m = (r.t >= outage[0]) & (r.t <= outage[0] + outage[1])
+        north_m, east_m = metres_per_radian(wgs84(), float(r.truth["lat"][m][0]), 100.0)
+        sig_h = np.hypot(r.sigma["dlat"][m] * north_m, r.sigma["dlon"][m] * east_m)
+        assert np.all(r.error["horizontal"][m] <= 3 * sig_h)
+        assert r.error["horizontal"][m].max() > 1.0      # the outage is felt
+    avg = np.mean(nees, axis=0)
+    lo, hi = chi2.ppf([0.025, 0.975], seeds * 9) / seeds
+    inside = np.mean((avg >= lo) & (avg <= hi))
+    assert inside >= 0.8, (inside, avg.mean())
+    assert 0.8 * 9 < avg.mean() < 1.2 * 9
+
+
+def test_estimate_file_layout_and_xarray(static_runs, tmp_path):
+    xr = pytest.importorskip("xarray")
+    pytest.importorskip("h5netcdf")
+    _, path, r = static_runs["none"]
+    out = tmp_path / "est.h5"
+    assert main(["filter", str(path), "-o", str(out), "-q"]) == 0
+    with h5py.File(out, "r") as f:
+        assert f.attrs["format"] == "rins-dataset 2"
+        assert f["nees"].attrs["dof"] == 7              # held vertical channel
+        for g, names in {"sigma": ("phi", "dv", "dlat", "dlon", "dh", "gyro_bias",
+                                   "accel_bias"),
+                         "estimate": ("gyro_bias", "accel_bias"), "nees": ("nees",),
+                         "error": ("phi", "dv", "horizontal")}.items():
+            for n in names:
+                assert f[g][n].shape[0] == r.t.shape[0]
+                assert "units" in f[g][n].attrs
+    for g in ("error", "sigma", "estimate", "nees", "truth", "nav"):
+        ds = xr.open_dataset(out, engine="h5netcdf", group=g)
+        assert "t" in ds.coords and ds.sizes["t"] == r.t.shape[0]
+        ds.close()
+    np.testing.assert_array_equal(h5py.File(out, "r")["sigma"]["phi"][()], r.sigma["phi"])
+
+
+def test_command_refusals_are_one_line(static_runs, tmp_path, capsys):
+    _, path, _ = static_runs["none"]
+
+    def run(*args):
+        status = main(["filter", *map(str, args)])
+        err = capsys.readouterr().err.strip()
+        assert err.count("\n") == 0, err
+        return status, err
+
+    no_imu = tmp_path / "noimu.h5"
+    sc = parse_scenario("name: x\nduration: 2 min\naiding: {zupt: {}}\n")
+    with DatasetWriter(no_imu, sc) as w:
+        simulate(sc, sink=w.sink, aiding_sink=w.aiding_sink)
+    status, err = run(no_imu, "-o", tmp_path / "a.h5")
+    assert status == 2 and "/imu" in err
+    newer = tmp_path / "newer.h5"
+    newer.write_bytes(path.read_bytes())
+    with h5py.File(newer, "a") as f:
+        f.attrs["format"] = "rins-dataset 99"
+    status, err = run(newer, "-o", tmp_path / "b.h5")
+    assert status == 2 and "/format" in err and "rins-dataset 99" in err
+    status, err = run(path, "-o", tmp_path / "c.h5", "--aiding", "gnss")
+    assert status == 2 and "/aiding/gnss" in err
+    status, err = run(tmp_path / "missing.h5", "-o", tmp_path / "d.h5")
+    assert status == 2 and "no such file" in err
+    (tmp_path / "e.h5").write_text("keep")
+    status, err = run(path, "-o", tmp_path / "e.h5")
+    assert status == 2 and "--force" in err
+    assert (tmp_path / "e.h5").read_text() == "keep"
+    for name in "abcd":
+        assert not (tmp_path / f"{name}.h5").exists()
+
+
+@pytest.mark.parametrize("delay", [1.0, 3.0])
+def test_a_signal_leaves_the_existing_estimate(static_runs, tmp_path, delay):
+    import signal
+    import subprocess
+    import sys
+    import time
+    _, path, _ = static_runs["none"]
+    existing = tmp_path / "est.h5"
+    existing.write_bytes(b"precious" * 100)
+    p = subprocess.Popen([sys.executable, "-m", "rins.cli", "filter", str(path), "-o",
+                          str(existing), "--force", "-q"], cwd=tmp_path,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(delay)
+    p.send_signal(signal.SIGTERM)
+    out, err = p.communicate(timeout=120)
+    if p.returncode == 0:                # done before the signal: a whole new file
+        with h5py.File(existing, "r") as f:
+            assert "nees" in f
+    else:
+        assert p.returncode == 143, err
+        assert err.strip().count("\n") == 0 and "interrupted (SIGTERM)" in err
+        assert existing.read_bytes() == b"precious" * 100
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["est.h5"]
+
+
+def test_every_stream_with_its_own_errors_stays_consistent(tmp_path):
+    # the car with GNSS, a biased and drifting baro, an odometer with a scale-factor error
+    # and ZUPTs at its standstills: the baro bias and the scale factor are states of the
+    # filter; left as white noise (or an estimate not fed back) they put the NEES at
+    # 20-150 (measured while building it), a consistent filter near 9
+    base = load_scenario(SCENARIOS / "filter-car.yaml", [
+        "aiding.baro={rate: 1 Hz, noise: 0.5 m, bias: 2 m, bias_drift: 1 m/sqrt(h)}",
+        "aiding.odometer={rate: 10 Hz, noise: 0.05 m/s, scale_factor: 0.002}",
+        "aiding.zupt={rate: 1 Hz}", "seed=7"])
+    path = _dataset(base, tmp_path / "all.h5")
+    r = run_filter(path)
+    assert set(r.aiding) == {"gnss", "baro", "odometer", "zupt"}
+    assert 0.7 * 9 < r.nees[1:].mean() < 1.3 * 9
+    # the sensor states converge on the sensors' errors
+    assert abs(r.estimate["odometer_scale_factor"][-1] - 0.002) < \
+        3 * r.sigma["odometer_scale_factor"][-1]
+    assert r.sigma["odometer_scale_factor"][-1] < 0.3 * 0.002
+    assert r.sigma["baro_bias"][-1] < 0.5
+    out = tmp_path / "est.h5"
+    assert main(["filter", str(path), "-o", str(out), "-q"]) == 0
+    with h5py.File(out, "r") as f:
+        assert f["estimate"]["baro_bias"].attrs["units"] == "m"
+        assert f["sigma"]["odometer_scale_factor"].shape == r.t.shape

@@ -1,0 +1,111 @@
+"""Cold and warm start of ``rins run``: which kernels compile, for how long, and the total.
+
+    .venv/bin/python -m tools.cold_start                       # the ship voyage, 60 s
+    .venv/bin/python -m tools.cold_start scenarios/paper-3.1-rotating.yaml --set duration="60 s"
+
+Runs ``rins run SCENARIO -o TMP.h5 -q --set ...`` twice in child processes sharing one
+fresh, empty ``NUMBA_CACHE_DIR``: cold (every kernel compiled and written to the cache),
+then warm (every kernel loaded from it). The child records numba's ``numba:compile``
+events (one per specialisation compiled, nested when a kernel compiles its callees while
+being typed) and prints, per kernel: the number of specialisations, the seconds inside its
+own compile less those of the callees compiled meanwhile (self), and with them (total);
+then the child's wall time from interpreter start to exit. Target (issue 13): the ship
+scenario cold in <= 10 s on this 2-core machine, the warm start unchanged.
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from collections import defaultdict
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT = ("scenarios/ship-dual-axis.yaml", ["duration=60 s"])
+
+
+def _child(scenario, sets, report):
+    """Run ``rins run`` in this process with a compile-event listener; write the report."""
+    t0 = time.perf_counter()
+    from numba.core import event as ev
+
+    class Recorder(ev.Listener):
+        def __init__(self):
+            self.stack = []
+            self.kernels = defaultdict(lambda: [0, 0.0, 0.0])   # count, self s, total s
+
+        def on_start(self, event):
+            self.stack.append([event.data["dispatcher"], time.perf_counter(), 0.0])
+
+        def on_end(self, event):
+            disp, start, inner = self.stack.pop()
+            total = time.perf_counter() - start
+            k = self.kernels[f"{disp.py_func.__module__}.{disp.py_func.__qualname__}"]
+            k[0] += 1
+            k[1] += total - inner
+            k[2] += total
+            if self.stack:
+                self.stack[-1][2] += total
+
+    rec = Recorder()
+    ev.register("numba:compile", rec)
+    from rins.cli import main
+    with tempfile.TemporaryDirectory() as tmp:
+        argv = ["run", scenario, "-o", str(Path(tmp) / "out.h5"), "-q"]
+        for s in sets:
+            argv += ["--set", s]
+        status = main(argv)
+    Path(report).write_text(json.dumps({"status": status, "kernels": rec.kernels,
+                                        "in_process": time.perf_counter() - t0}))
+
+
+def measure(scenario, sets, cache):
+    """(wall seconds of the child, its report) for one run with NUMBA_CACHE_DIR=cache."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache))
+    with tempfile.NamedTemporaryFile("r", suffix=".json") as rep:
+        cmd = [sys.executable, "-m", "tools.cold_start", "--child", rep.name, scenario]
+        for s in sets:
+            cmd += ["--set", s]
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, cwd=ROOT, env=env, stdout=subprocess.DEVNULL)
+        wall = time.perf_counter() - t0
+        return wall, json.loads(Path(rep.name).read_text())
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("scenario", nargs="?", default=DEFAULT[0])
+    p.add_argument("--set", action="append", default=None, dest="sets")
+    p.add_argument("--child", metavar="REPORT", help=argparse.SUPPRESS)
+    p.add_argument("--top", type=int, default=25, help="kernels listed (by self seconds)")
+    a = p.parse_args(argv)
+    sets = DEFAULT[1] if a.sets is None and a.scenario == DEFAULT[0] else (a.sets or [])
+    if a.child:
+        _child(a.scenario, sets, a.child)
+        return
+    with tempfile.TemporaryDirectory(prefix="rins-numba-cache-") as cache:
+        runs = {mode: measure(a.scenario, sets, cache) for mode in ("cold", "warm")}
+    print(f"rins run {a.scenario} {' '.join('--set ' + repr(s) for s in sets)}"
+          f" on {os.cpu_count()} cores, empty NUMBA_CACHE_DIR then warm")
+    kernels = runs["cold"][1]["kernels"]
+    rows = sorted(kernels.items(), key=lambda kv: -kv[1][1])
+    print(f"   {'kernel (cold compile)':<58}{'specs':>6}{'self s':>9}{'total s':>9}")
+    for name, (count, own, total) in rows[:a.top]:
+        print(f"   {name:<58}{count:>6}{own:>9.2f}{total:>9.2f}")
+    rest = rows[a.top:]
+    if rest:
+        print(f"   {'(%d more)' % len(rest):<58}{sum(r[1][0] for r in rest):>6}"
+              f"{sum(r[1][1] for r in rest):>9.2f}")
+    compiled = sum(v[1] for v in kernels.values())
+    for mode, (wall, rep) in runs.items():
+        n = sum(v[0] for v in rep["kernels"].values())
+        print(f"   {mode:<5} start: {wall:6.2f} s wall ({n} specialisations compiled, "
+              f"{sum(v[1] for v in rep['kernels'].values()):.2f} s in numba's compiler)")
+    print(f"   compile share of the cold start: {compiled / runs['cold'][0]:.0%}; target: cold "
+          f"<= 10 s for the ship voyage")
+
+
+if __name__ == "__main__":
+    main()
