@@ -378,11 +378,12 @@ def apply_log(r, trajectory, logged, earth_cfg, duration):
     ``ScenarioLog``; None: ``trajectory`` as it is) and its residual; refuses the motion keys a file replaces when they
     are set (speed, segments, ship motion amplitudes) and a duration beyond the file's
     span (the run may end before the log does, never after)."""
-    import dataclasses
-    from .. import earth as _earth
-    from ..truth.logged import LoggedVehicle
     if logged is None:
         return trajectory
+    import dataclasses
+    from .. import earth as _earth
+    # here, not above: the spline's scipy.interpolate costs ~0.45 s of every start-up
+    from ..truth.logged import LoggedVehicle
     path, frame, log = logged.path, logged.frame, logged.log
     if trajectory.speed:
         r.fail("trajectory.speed", "0 m/s with trajectory.file (the file gives the motion)")
