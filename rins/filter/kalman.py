@@ -399,8 +399,7 @@ def _point(state, ref, earth, vdot_n, C_s_n):
     lat, h, v = ref[0] + state[7], state[9], state[4:7].copy()
     sL = np.sin(lat)
     r_m, r_n = radii(earth, sL)
-    W = earth[2]
-    w_ie = np.array([0.0, W * np.cos(lat), W * sL])
+    w_ie = _earth.omega_ie_n(earth, lat)
     w_en = np.array([-v[1] / (r_m + h), v[0] / (r_n + h), v[0] * np.tan(lat) / (r_n + h)])
     f_n = vdot_n + np.cross(2 * w_ie + w_en, v) + np.array([0.0, 0.0, gravity(earth, sL, h)])
     return NavPoint(lat, h, v, f_n, C_s_n)
@@ -409,7 +408,6 @@ def _point(state, ref, earth, vdot_n, C_s_n):
 def _fix(state, ref, earth, turntable, t, th_last, dt):
     """The ``NavFix`` of the solution at time t: the body attitude from the computed IMU
     attitude and the commanded table attitude, the body rate from the last sample."""
-    from ..core.earth import radii
     q_s_n = state[0:4]
     q_s_b = turntable.q_s_b(np.array([t]))[0]
     C_b_n = dcm_from_quat(quat_multiply(q_s_n, quat_conj(q_s_b)))
@@ -420,8 +418,7 @@ def _fix(state, ref, earth, turntable, t, th_last, dt):
     w_bs_s = rotvec_from_quat(quat_multiply(quat_conj(q_lo), q_s_b)) / dt
     w_ib_b = C_s_b @ (w_is_s - w_bs_s)
     lat, h, v = ref[0] + state[7], state[9], state[4:7].copy()
-    W = earth[2]
-    w_ie_n = np.array([0.0, W * np.cos(lat), W * np.sin(lat)])
+    w_ie_n = _earth.omega_ie_n(earth, lat)
     w_eb_b = w_ib_b - C_b_n.T @ w_ie_n
     return meas.NavFix(lat, ref[1] + state[8], h, v, C_b_n, w_eb_b, earth)
 

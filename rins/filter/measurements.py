@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.earth import radii
+from ..earth import metres_per_radian
 from ..theory.error_state import DV, PHI, skew
 
 
@@ -36,8 +36,7 @@ class NavFix:
 
     def metres(self):
         """(north, east) metres per radian of latitude and longitude here."""
-        r_m, r_n = radii(self.earth, np.sin(self.lat))
-        return r_m + self.h, (r_n + self.h) * np.cos(self.lat)
+        return metres_per_radian(self.earth, self.lat, self.h)
 
 
 def _rows(z, cols, var, n):

@@ -219,8 +219,8 @@ def test_a_signal_leaves_the_existing_estimate(static_runs, tmp_path, delay):
 def test_every_stream_with_its_own_errors_stays_consistent(tmp_path):
     # the car with GNSS, a biased and drifting baro, an odometer with a scale-factor error
     # and ZUPTs at its standstills: the baro bias and the scale factor are states of the
-    # filter; left as white noise (or an estimate not fed back) they put the NEES at
-    # 20-150 (measured while building it), a consistent filter near 9
+    # filter; left as white noise (or an estimate not fed back) the filter is
+    # overconfident in height and along-track speed, and its NEES far above 9
     base = load_scenario(SCENARIOS / "filter-car.yaml", [
         "aiding.baro={rate: 1 Hz, noise: 0.5 m, bias: 2 m, bias_drift: 1 m/sqrt(h)}",
         "aiding.odometer={rate: 10 Hz, noise: 0.05 m/s, scale_factor: 0.002}",
