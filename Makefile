@@ -21,11 +21,12 @@ venv: $(STAMP)
 run: $(STAMP)
 	$(BIN)/rins run $(SCENARIO) -o $(OUT) --force
 
+# the test files are spread over the cores (pytest-xdist); `pytest tests/...` alone runs serially
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto --dist loadfile
 
 test-all: $(STAMP)
-	$(BIN)/python -m pytest -q -m ''
+	$(BIN)/python -m pytest -q -n auto --dist loadfile -m ''
 
 bench: $(STAMP)
 	$(BIN)/python -m tools.bench

@@ -128,9 +128,10 @@ def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, rea
     """
     timing = {}
     t_start = time.perf_counter()
-    # a cold numba cache: the kernels that do not depend on the vehicle compile meanwhile
-    # in a helper process (rins.warmup; a warm cache starts nothing)
-    helper = warmup.start(sc)
+    # a cold numba cache: the kernels the run needs last compile meanwhile in a helper
+    # process (rins.warmup; a warm cache starts nothing); not for a run of one thread,
+    # whose caller has the other cores busy (the workers of a sweep)
+    helper = warmup.start(sc) if threads > 1 else None
     dt = sc.dt
     n_steps, every = sc.n_steps, sc.output_every
     truth, earth = build_truth(sc)

@@ -1,16 +1,18 @@
-"""Cold start of a moving run: the kernels it needs beyond the vehicle's, compiled by a
-helper process while the run compiles the vehicle's, both into the one numba cache.
+"""Cold start of a moving run: the kernels it needs beyond its vehicle's kinematics,
+compiled by a helper process while the run compiles the kinematics, both into the one
+numba cache.
 
 Measured (``python -m tools.cold_start``: the ship voyage, 60 s, an empty cache): the
 run spends ~85 % of its cold start in numba's compiler, which is Python code under a
 global lock, so a second thread cannot compile beside the first; a second process can,
 and the cache (``NUMBA_CACHE_DIR``, inherited) hands its work over: a dispatcher looks in
 the cache when it is first called, so the run loads what the helper has compiled by then.
-The run's own order is vehicle kinematics (``rins.core.vehicle``, ~40 % of the compile
-time), body rates, then the Chebyshev integrator, the gimbal, the sensors and the
-mechanization; the helper compiles the last four meanwhile, on a static vehicle on the
-scenario's own turntable and navigation (the same argument types, so the same cache
-entries), from the scenario's effective text on its stdin.
+The run compiles in the order it calls: the vehicle kinematics (``integrate_nodes``),
+the generator's grid, the truth states, the point rates, the Chebyshev fits and cell
+integrals, the sensors and last the mechanization. The helper takes the same list from
+its end: the mechanization and the sensors (called once on made-up increments), then
+the generator's kernels by signature (``generator_signatures``: numba compiles a
+signature without running it, so no vehicle is needed); the two meet in the middle.
 
 ``start(sc)`` starts it only when it can help: a moving vehicle, two cores or more, and the
 mechanization not yet in the cache (a warm start starts nothing). ``stop`` ends it when
@@ -64,47 +66,71 @@ def stop(proc):
             proc.kill()
 
 
-class _WithBreakpoint:
-    """A static vehicle (``rins.truth.Vehicle``) with one breakpoint inside a sample, as a
-    moving vehicle's segments have, so that the integrator's kernel for such samples
-    (``slow_samples``) compiles in the helper too; t [s] the breakpoint."""
+def generator_signatures(sc):
+    """(kernel, argument types) of the general generator's kernels that a run of ``sc``
+    compiles, in the reverse of the order the run first calls them (the helper starts
+    where the run will end, so the two meet in the middle and at most one kernel is
+    compiled twice). The types are the ones ``rins.truth.general`` and
+    ``rins.numerics.chebyshev`` pass (contiguous float64 and int64 arrays, the constant
+    tables read-only); tests/test_warmup.py checks that a run after ``warm`` compiles
+    none of these. A moving vehicle of segments adds its point rates and its states
+    (a logged trajectory has kernels of its own, which the run compiles)."""
+    from numba import types as nt
 
-    def __init__(self, vehicle, t):
-        self._vehicle = vehicle
-        self.breakpoints = np.array([t])
+    from .core.body_rates import body_rates
+    from .core.chebyshev import (fit_pieces, grid_span, integrate_cells, node_times,
+                                 slow_samples, split_columns)
+    from .core.gimbal import table_rates
+    from .core.vehicle import _state_kernel
+    f8, i8 = nt.float64, nt.int64
+    F1, F2, F3 = nt.float64[::1], nt.float64[:, ::1], nt.float64[:, :, ::1]
+    I1, I2, B1 = nt.int64[::1], nt.int64[:, ::1], nt.boolean[::1]
 
-    def __getattr__(self, name):
-        return getattr(self._vehicle, name)
+    def ro(a):
+        return a.copy(readonly=True)
+
+    segments = sc.trajectory.moving and not sc.trajectory.file
+    table = [
+        (split_columns, (F2, F2, F2)),
+        (slow_samples, (I1, f8, F1, I1, I1, i8, F1, F1, F3, I1, F1, F1, i8, F2)),
+        (integrate_cells, (F2, i8, I1, ro(I1), ro(F2), F1, F2, i8, i8, i8, F2, B1)),
+        (fit_pieces, (F2, I1, I1, I1, F1, I2, ro(F3), F3, F2, B1)),
+        (table_rates, (F1, F2, F2, F1, F2, F2)),
+        (body_rates, (F1, F2, F2, F1, F1, F1, F2, F2, F2, F2)) if segments else None,
+        (node_times, (F1, F1, I1, I1, I1, ro(F2), F1)),
+        (_state_kernel, (F1, F1, F2, F2, F2, F2, F2, F1, F1, F1, F1, nt.boolean,
+                         F2, F2, F2, F1, F3, F2, F2, F2)) if segments else None,
+        (grid_span, (F1, f8, I2)),
+    ]
+    return [row for row in table if row is not None]
 
 
 def warm(sc, n=1024):
-    """Compile (or load) the kernels of ``sc``'s run that do not depend on its vehicle: its
-    mechanization, the Chebyshev generator and gimbal rates of its turntable and its
-    sensor model, each called once with the argument types ``rins.simulation.simulate``
-    gives it (n samples of made-up increments; the results are thrown away)."""
+    """Compile (or load) the kernels of ``sc``'s run but its vehicle's kinematics, last
+    needed first: the mechanization and the sensor model, each called once with the
+    argument types ``rins.simulation.simulate`` gives it (n samples of made-up increments;
+    the results are thrown away), then ``generator_signatures(sc)``, compiled by
+    signature without running (numba's ``Dispatcher.compile``)."""
     from . import earth as _earth
     from .core.strapdown import STATE_SIZE, VERTICAL_MODES, mechanize
     from .core.strapdown_nsample import mechanize_nsample
     from .nav.coning import FAMILIES
     from .nav.state import new_hist
     from .sensors import SensorModel
-    from .truth.general import ChebyshevTruth
-    from .truth.turntable import from_config
-    from .truth.vehicle import StaticVehicle
     earth = _earth.from_scenario(sc.earth)
     nav = sc.navigation
     th, dv = np.empty((n, 3)), np.empty((n, 3))
     mth, mdv = np.empty((n, 3)), np.empty((n, 3))
     th[:] = 1e-6
     dv[:] = 1e-4
-    # the mechanization first: the run needs it last, and it is the largest of these
     family = FAMILIES["ignagni" if nav.algorithm == "ignagni" else "previous"]
     state = np.zeros(STATE_SIZE)
     state[0] = 1.0
     out = np.empty((n // sc.output_every + 1, STATE_SIZE))
     c = n - n % nav.samples
     ref = np.array([sc.site.latitude, sc.site.longitude, sc.site.height])
-    vertical = VERTICAL_MODES[nav.vertical]
+    # the vertical mode the run navigates with (a baro loop runs the free channel)
+    vertical = VERTICAL_MODES["free" if nav.vertical == "baro" else nav.vertical]
     if _mechanization(sc) is mechanize:
         mechanize(th[:c], dv[:c], sc.dt, earth, ref, vertical, state, np.zeros(6), 1,
                   sc.output_every, out)
@@ -112,15 +138,9 @@ def warm(sc, n=1024):
         mechanize_nsample(th[:c], dv[:c], sc.dt, earth, ref, vertical, state,
                           new_hist(state, th[0], dv[0]), 1, sc.output_every, out,
                           nav.samples, family, int(nav.midpoint))
-    vehicle = _WithBreakpoint(StaticVehicle.from_scenario(sc), (100.37 + 0.5) * sc.dt)
-    truth = ChebyshevTruth(vehicle, from_config(sc.turntable.config()), sc.dt,
-                           2.0 * n * sc.dt, seed=sc.seed)
-    truth.configure(threads=1, read_ahead=False)
-    truth.increments(0, th[:1], dv[:1])     # sample 0 alone, as simulate asks for it
-    truth.increments(1, th, dv)
-    if nav.lever_arm_compensation:
-        truth.lever_arm_increments(0, n)
     SensorModel(sc.imu, sc.dt, sc.seed).corrupt(th, dv, mth, mdv)
+    for kernel, args in generator_signatures(sc):
+        kernel.compile(args)
 
 
 if __name__ == "__main__":

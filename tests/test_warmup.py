@@ -1,6 +1,7 @@
 """rins.warmup: the helper that compiles a moving run's vehicle-independent kernels on a cold
 cache. It starts only when it can help, compiles with the run's own argument types (so
 the run finds its kernels in the cache), and leaves every result's bits as they were."""
+import json
 import os
 import subprocess
 import sys
@@ -28,16 +29,48 @@ def test_nothing_is_started_for_a_static_run_or_a_warm_cache():
     warmup.stop(None)
 
 
-def test_the_helper_compiles_the_kernels_with_the_runs_signatures():
+_TWO_PROCESSES = """
+import json, sys
+import rins
+from numba.core import event
+from rins import warmup
+sc = rins.load_scenario(sys.argv[1], ["duration=10 s"])
+if sys.argv[2] == "warm":
+    warmup.warm(sc)
+else:
+    compiled = []
+
+    class Compiled(event.Listener):
+        def on_start(self, e):
+            compiled.append(e.data["dispatcher"].py_func.__qualname__)
+
+        def on_end(self, e):
+            pass
+
+    event.register("numba:compile", Compiled())
+    warmup.start = lambda sc: None       # this process alone, after the helper's
+    rins.simulate(sc)
+    print(json.dumps(compiled))
+"""
+
+
+def test_after_the_helper_the_run_compiles_only_its_vehicle_integration(tmp_path):
+    # an empty cache; warm() in one process (the helper), then the run in another: the run
+    # finds every kernel the helper compiled (the signatures are the run's own) and
+    # compiles only what the helper leaves it, the vehicle's node integration
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    out = []
+    for step in ("warm", "run"):
+        r = subprocess.run([sys.executable, "-c", _TWO_PROCESSES, str(SHIP), step], env=env,
+                           cwd=ROOT, capture_output=True, text=True, check=True)
+        out.append(r.stdout)
+    compiled = set(json.loads(out[1]))
     ship = rins.load_scenario(SHIP, ["duration=10 s"])
-    warmup.warm(ship)
-    from rins.core.chebyshev import split_columns
-    from rins.core.gimbal import table_rates
-    from rins.core.strapdown_nsample import mechanize_nsample
-    before = {f: set(f.signatures) for f in (split_columns, table_rates, mechanize_nsample)}
-    rins.simulate(ship)                     # no new specialisation: the cache entries fit
-    for f, sigs in before.items():
-        assert set(f.signatures) == sigs, f
+    helper = {k.py_func.__qualname__ for k, _ in warmup.generator_signatures(ship)}
+    helper.add(warmup._mechanization(ship).py_func.__qualname__)
+    assert "integrate_nodes" in compiled          # the cache was cold for what the helper left
+    assert not compiled & helper, compiled & helper
+    assert len(helper) == 10             # nine generator kernels and the mechanization
 
 
 @pytest.mark.slow
@@ -53,3 +86,15 @@ def test_a_cold_start_with_the_helper_gives_the_same_bits(tmp_path):
                        cwd=ROOT)
         runs.append(np.load(out))
     assert np.array_equal(runs[0], runs[1])
+
+
+def test_a_run_of_one_thread_starts_no_helper(monkeypatch):
+    # the workers of a sweep run one thread each, one per core: a helper each would
+    # compete with the other workers for the cores
+    asked = []
+    monkeypatch.setattr(warmup, "start", lambda sc: asked.append(sc) or None)
+    ship = rins.load_scenario(SHIP, ["duration=2 s"])
+    rins.simulate(ship, threads=1, read_ahead=False)
+    assert asked == []
+    rins.simulate(ship)
+    assert asked == [ship]

@@ -19,11 +19,15 @@ part integrated separately, so the quadrature always sees an analytic
 integrand and converges to rounding (docs/motion.md). Sample 0 covers (-dt, 0],
 as in ``rins.core.static_imu``.
 
-The kernels here inline ``rins.core.vehicle.kinematics_core_inline``; numba's cache
-keys a kernel on the content of its own file only (a hash: touching it is not enough),
-so a change to the kinematics in ``rins/core/vehicle.py`` must also change this file
-(and ``tests/reference/quadrature.py``, whose cached kernels carry ``_block``), or the
-cached kernels keep the old kinematics.
+``body_rates``, the generator's point kernel, calls the kinematics of
+``rins.core.vehicle`` (compiled once, for the node integration as well); ``_block``, the
+reference quadrature's, inlines them (``kinematics_core_inline``). The points are sparse
+(3.5-5.4 a second of motion), so the calls cost nothing that shows (233 against 209 ns a
+point) and spare ~2.5 s of a cold start's compiling (``python -m tools.cold_start``).
+numba's cache keys a kernel on its own file only (a hash: touching it is not enough), and
+a cached kernel carries the code of what it calls, so a change to the kinematics in
+``rins/core/vehicle.py`` must also change this file (and ``tests/reference/quadrature.py``,
+whose cached kernels carry ``_block``), or the cached kernels keep the old kinematics.
 """
 
 
@@ -32,8 +36,8 @@ import math
 import numpy as np
 from numba import njit
 
-from .vehicle import (PAR_LAT0, dcm_rate_trig, dlat_hermite_d, kinematics_core_inline,
-                      node_interval, segment_index, ship_phases)
+from .vehicle import (PAR_LAT0, dcm_rate_trig, dlat_hermite_d, kinematics_core,
+                      kinematics_core_inline, node_interval, segment_index, ship_phases)
 
 
 @njit(cache=True, nogil=True, inline="always", error_model="numpy")
@@ -55,7 +59,7 @@ def _sincos_near(x, x0, s0, c0):
     return s0 * cd + c0 * sd, c0 * cd - s0 * sd
 
 
-@njit(cache=True, nogil=True, inline="always", error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _to_body(C, w, kin, om, sL, cL, wenE, wenN, wenU, g):
     """omega_ib^b and f^b (6-tuple) from C_b^n (9-tuple), omega_nb^b (3-tuple), the
     kinematics tuple kin (v_n = kin[0:3], a_n = kin[3:6]), Omega [rad/s], sin and cos of
@@ -210,7 +214,9 @@ def body_rates(ts, seg, ship, par, earth, tn, Y, F, Fd, out):
     The point kernel of the general generator (``rins.truth.general.ChebyshevTruth``), whose
     points are sparse: nothing is shared between points, so nothing is computed for
     sharing (``_block``'s expansions about a mid-time, its per-block tables)."""
-    j = 0
+    # an int64, not the literal 0: with a literal the loop's first typing pass compiles
+    # node_interval a second time, for Literal[int](0)
+    j = np.int64(0)
     om = earth[2]
     e2 = earth[1]
     yaw = ship[2, 0] != 0.0
@@ -228,7 +234,7 @@ def body_rates(ts, seg, ship, par, earth, tn, Y, F, Fd, out):
         r_n = earth[0] * isq
         r_m = earth[0] * (1.0 - e2) * isq * isq * isq
         g0 = earth[3] * (1.0 + earth[4] * s2) * isq
-        kin = kinematics_core_inline(t, 0.0, segment_index(seg, t), seg, ship, par, sn, cs)
+        kin = kinematics_core(t, 0.0, segment_index(seg, t), seg, ship, par, sn, cs)
         vE, vN, vU, h = kin[0], kin[1], kin[2], kin[6]
         if yaw:
             sps, cps = math.sin(kin[7]), math.cos(kin[7])

@@ -21,7 +21,7 @@ def node_times(lo, hi, npts, idx, offs, xs, ts):
             ts[offs[r] + j] = lo[p] + half * (1.0 + xs[n // N_STEP, j])
 
 
-@njit(cache=True, nogil=True, inline="always", error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def two_prod(a, b):
     """(p, e) with p = fl(a b) and p + e = a b exactly (Dekker's product, Veltkamp split)."""
     p = a * b
@@ -35,7 +35,7 @@ def two_prod(a, b):
     return p, e
 
 
-@njit(cache=True, nogil=True, inline="always", error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def offset(k, dt, t0):
     """k dt - t0 [s] without the rounding of k dt (k an integer, t0 a double)."""
     p, e = two_prod(float(k), dt)

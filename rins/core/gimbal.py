@@ -24,7 +24,7 @@ MT_P, MT_NETA, MT_NETB, MT_STA, MT_STB, MT_CAX, MT_CRATE, MT_INNER = range(8)
 MT_SIZE = 8
 
 
-@njit(cache=True, nogil=True, inline="always", error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def gimbal_motion(t, prof, meta):
     """Gimbal angles, rates and accelerations (alpha, beta, alpha', beta', alpha'', beta'')
     [rad, rad/s, rad/s^2] at time t [s]: the quintic-ramp profiles of ``rins.truth.schemes``."""
@@ -81,7 +81,7 @@ def gimbal_motion(t, prof, meta):
     return a, b, ad, bd, add, bdd
 
 
-@njit(cache=True, nogil=True, inline="always", error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def rotate_about(u0, u1, u2, s, c, v0, v1, v2):
     """R(u, a) v for a unit axis u and (s, c) = (sin a, cos a): the part of v along u is
     kept as it is and only the perpendicular part turned, so that a rotation about a

@@ -4,7 +4,7 @@ turntable's ramps (``rins.core.gimbal``): one inline numba kernel, one rounding.
 from numba import njit
 
 
-@njit(cache=True, nogil=True, inline="always", error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def smootherstep(x):
     """S(x), S'(x) and I(x) = integral_0^x S for x in (0, 1)."""
     x2 = x * x

@@ -70,7 +70,7 @@ def _trapezoid(x, c, tau, D):
     return c * (S1 - S2), c * (dS1 - dS2) / tau, c * (I1 - I2)
 
 
-@njit(cache=True, nogil=True, inline="always", error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def segment_index(seg, t):
     """Index of the segment containing t (the first before 0, the last after the end).
 
@@ -87,7 +87,7 @@ def segment_index(seg, t):
     return lo - 1 if lo > 0 else 0
 
 
-@njit(cache=True, nogil=True, inline="always", error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _flight_path(vu, vud, s):
     """Flight-path angle atan(h_dot / s) [rad] and its rate [rad/s] from the vertical rate
     vu [m/s], its derivative vud [m/s^2] and the horizontal speed s [m/s]; (0, 0) at s = 0,
@@ -212,7 +212,7 @@ def _phase(t, ship, i):
     return math.sin(arg), math.cos(arg)
 
 
-@njit(cache=True, nogil=True, inline="always", error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def ship_phases(t, ship):
     """(sin, cos) tuples of w_i t + phase_i of the six ship channels ((0, 1) when unused)."""
     s0, c0 = _phase(t, ship, 0)
@@ -231,7 +231,7 @@ def kinematics(t, seg, ship, par):
     return kinematics_core(t, 0.0, segment_index(seg, t), seg, ship, par, sn, cs)
 
 
-@njit(cache=True, nogil=True, inline="always", error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def dcm_rate_trig(sps, cps, sth, cth, sga, cga, psid, thetad, gammad):
     """C_b_n entries (row major, 9-tuple) and omega_nb^b (3-tuple) from the sines and
     cosines of heading, pitch, roll and the Euler-angle rates.
@@ -281,7 +281,7 @@ def _lat_rates(earth, lat, vE, vN, h):
     return vN / (r_m + h), vE / ((r_n + h) * cL)
 
 
-@njit(cache=True, nogil=True, inline="always", error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def hermite5(u, H, y0, y1, d0, d1, s0, s1):
     """Quintic Hermite interpolant at u in [0, 1] of an interval of length H."""
     u2 = u * u
@@ -295,7 +295,7 @@ def hermite5(u, H, y0, y1, d0, d1, s0, s1):
     return h0 * y0 + h5 * y1 + H * (h1 * d0 + h4 * d1) + H * H * (h2 * s0 + h3 * s1)
 
 
-@njit(cache=True, nogil=True, inline="always", error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def hermite5_d(u, H, y0, y1, d0, d1, s0, s1):
     """(value, d/dt, d2/dt2) of the quintic Hermite interpolant at u in [0, 1]."""
     u2 = u * u
@@ -381,7 +381,7 @@ def integrate_nodes(tn, seg, ship, par, earth, glx, glw, Y, F, Fd):
         F[n + 1, 0], F[n + 1, 1], Fd[n + 1, 0], Fd[n + 1, 1] = d[0], d[1], d[2], d[3]
 
 
-@njit(cache=True, nogil=True, inline="always", error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def node_interval(tn, t, j):
     """Index n with tn[n] <= t < tn[n+1] (clamped to the grid), trying j and j + 1 first."""
     N = tn.shape[0]
@@ -414,7 +414,7 @@ def dlat_hermite(t, j, tn, Y, F, Fd):
                     Fd[j, 0], Fd[j + 1, 0])
 
 
-@njit(cache=True, nogil=True, inline="always", error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def dlat_hermite_d(t, j, tn, Y, F, Fd):
     """Latitude offset [rad] and its first two time derivatives at t (interval j)."""
     H = tn[j + 1] - tn[j]
@@ -447,7 +447,7 @@ def _position(t, j, tn, Y, F, Fd, seg, ship, par, earth, glx, glw):
 @njit(cache=True, nogil=True, error_model="numpy")
 def _state_kernel(ts, tn, Y, F, Fd, seg, ship, par, earth, glx, glw, exact,
                   pos, v, a, h, C, w, euler, eul_d):
-    j = 0
+    j = np.int64(0)         # not the literal 0 (see body_rates): one node_interval
     for i in range(ts.shape[0]):
         t = ts[i]
         kin = kinematics(t, seg, ship, par)

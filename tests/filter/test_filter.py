@@ -14,6 +14,7 @@ from rins.dataset import DatasetWriter
 from rins.earth import OMEGA_IE, metres_per_radian, wgs84
 from rins.filter import run_filter
 from rins.filter.kalman import _feedback
+from rins.filter.output import write_estimate
 from rins.nav.state import initial_state, new_hist
 from rins.simulation import simulate
 from tests.helpers import SCENARIOS
@@ -234,8 +235,10 @@ def test_every_stream_with_its_own_errors_stays_consistent(tmp_path):
         3 * r.sigma["odometer_scale_factor"][-1]
     assert r.sigma["odometer_scale_factor"][-1] < 0.3 * 0.002
     assert r.sigma["baro_bias"][-1] < 0.5
+    # the sensor states in the file (`rins filter` itself: test_estimate_file_layout_and_xarray;
+    # filtering this dataset a second time through it would double the test's minute)
     out = tmp_path / "est.h5"
-    assert main(["filter", str(path), "-o", str(out), "-q"]) == 0
+    write_estimate(out, r)
     with h5py.File(out, "r") as f:
         assert f["estimate"]["baro_bias"].attrs["units"] == "m"
         assert f["sigma"]["odometer_scale_factor"].shape == r.t.shape
