@@ -20,8 +20,11 @@ the run has its kernels. Its output goes nowhere; it is in a session of its own,
 signal to the run's terminal does not reach it (it ends by itself after its compiles).
 """
 import os
+import signal
 import subprocess
 import sys
+import time
+import warnings
 
 import numpy as np
 
@@ -34,10 +37,13 @@ def _cached(dispatcher):
 
 
 def start(sc):
-    """The helper process (``subprocess.Popen``) for scenario ``sc``, or None."""
+    """The helper process for scenario ``sc`` (an object with ``poll``, ``terminate``,
+    ``wait`` and ``kill``, for ``stop``), or None."""
     if not sc.trajectory.moving or (os.cpu_count() or 1) < 2 or _cached(_mechanization(sc)):
         return None
-    try:
+    if hasattr(os, "fork"):
+        return _fork(sc)
+    try:                            # no fork (Windows): a new interpreter, the scenario's text
         proc = subprocess.Popen([sys.executable, "-m", "rins.warmup"], stdin=subprocess.PIPE,
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                 start_new_session=True)
@@ -46,6 +52,78 @@ def start(sc):
     except OSError:                 # no helper: the run compiles everything itself
         return None
     return proc
+
+
+def _fork(sc):
+    """A forked helper: it starts compiling at once, with this process's modules and parsed
+    scenario (a new interpreter spends ~1.4 s importing and parsing first, a third of the
+    time the two compile side by side). The child touches nothing but numba's compiler
+    and the cache and leaves by ``os._exit``: no handler, finalizer or buffer of the run
+    runs or flushes in it. Threads of this process (the dataset's idle writer) do not
+    exist in the child; their locks are not taken there."""
+    with warnings.catch_warnings():     # Python >= 3.12 warns of fork beside threads
+        warnings.simplefilter("ignore", DeprecationWarning)
+        try:
+            pid = os.fork()
+        except OSError:
+            return None
+    if pid:
+        return _Child(pid)
+    status = 1
+    try:
+        os.setsid()                     # a signal to the run's terminal does not reach it
+        for s in (signal.SIGINT, signal.SIGTERM, getattr(signal, "SIGHUP", None)):
+            if s is not None:
+                signal.signal(s, signal.SIG_DFL)
+        null = os.open(os.devnull, os.O_RDWR)
+        for fd in (0, 1, 2):
+            os.dup2(null, fd)
+        warm(sc)
+        status = 0
+    finally:
+        os._exit(status)
+
+
+class _Child:
+    """A forked helper's pid with the part of ``subprocess.Popen`` that ``stop`` uses; it
+    is ended and reaped when dropped (a run that raises does not leave it behind)."""
+
+    def __init__(self, pid):
+        self.pid, self.returncode = pid, None
+
+    def poll(self):
+        if self.returncode is None:
+            try:
+                pid, status = os.waitpid(self.pid, os.WNOHANG)
+            except ChildProcessError:
+                pid, status = self.pid, 0
+            if pid:
+                self.returncode = os.waitstatus_to_exitcode(status)
+        return self.returncode
+
+    def terminate(self):
+        self._signal(signal.SIGTERM)
+
+    def kill(self):
+        self._signal(signal.SIGKILL)
+
+    def _signal(self, sig):
+        if self.poll() is None:
+            try:
+                os.kill(self.pid, sig)
+            except ProcessLookupError:
+                pass
+
+    def wait(self, timeout):
+        end = time.monotonic() + timeout
+        while self.poll() is None:
+            if time.monotonic() > end:
+                raise subprocess.TimeoutExpired("rins.warmup", timeout)
+            time.sleep(0.01)
+        return self.returncode
+
+    def __del__(self):
+        stop(self)
 
 
 def _mechanization(sc):
@@ -64,6 +142,7 @@ def stop(proc):
             proc.wait(5)
         except subprocess.TimeoutExpired:
             proc.kill()
+            proc.wait(5)
 
 
 def generator_signatures(sc):

@@ -98,3 +98,17 @@ def test_a_run_of_one_thread_starts_no_helper(monkeypatch):
     assert asked == []
     rins.simulate(ship)
     assert asked == [ship]
+
+
+def test_a_dropped_helper_is_ended_and_reaped():
+    # a run that raises drops its helper: the forked child is ended and reaped then, not
+    # left compiling or as a zombie
+    if not hasattr(os, "fork"):
+        pytest.skip("no fork here: the helper is a subprocess.Popen")
+    ship = rins.load_scenario(SHIP, ["duration=2 s"])
+    child = warmup._fork(ship)
+    pid = child.pid
+    assert child.poll() is None                 # still compiling (or loading) the kernels
+    del child
+    with pytest.raises(ProcessLookupError):     # gone, and no zombie left to signal
+        os.kill(pid, 0)

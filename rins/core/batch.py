@@ -37,18 +37,22 @@ random-walk innovations of gyros and accelerometers; sample indices from 2^62 on
 one-time draws (turn-on biases, the Gauss-Markov steady-state starts).
 
 Mechanization: that of ``rins.core.strapdown.mechanize`` (previous-sample coning and
-sculling, the same velocity helper), branch-free and without libm: sin and cos of the
+sculling, its velocity update spelled out), branch-free and without libm: sin and cos of the
 latitude from those of the reference and Taylor polynomials of the offset dlat (exact for
 |dlat| <= DLAT_MAX = 0.2 rad), 1/sqrt(1 - e2 sin^2 L) by its binomial series, one division
 for the five reciprocals, and the rotation-vector quaternions by their Taylor branch
 alone (mechanize takes it below |phi| = 1e-2 rad). The largest |phi|^2 and |dlat| of each
 trajectory are kept (rows X_N2, X_DL) so the Python layer refuses a run that left those
-ranges. Multiply-adds are fused (fastmath
-"contract" alone, as mechanize); every loop over a tile has the constant trip count TILE,
-a multiple of the vector width, so every trajectory runs through the same vector code and
-its bits do not depend on K, on its column or on the thread split.
+ranges. The update is six loops over the tile (Earth terms in two, the sculling, the
+velocity and position, the coning with the rotation quaternions, their products), handing
+their results on in work rows (X_W, X_E): as one loop of 330 instructions it took a fifth
+longer (``nav_stage``).
+Multiply-adds are fused (fastmath "contract" alone, as mechanize); every loop over a tile
+has the constant trip count TILE, a multiple of the vector width, so every trajectory
+runs through the same vector code and its bits do not depend on K, on its column or on
+the thread split.
 
-One module of some 550 lines: the generator, the polynomials and the two stages share
+One module of some 610 lines: the generator, the polynomials and the two stages share
 the tile layout (the X_* rows and their unsigned offsets) and inline one another; split,
 one layout would be spread over files.
 """
@@ -59,11 +63,11 @@ from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
-from .rotations import quat_mul
+from .rotations import quat_mul, quat_rotate
 from .sensors import (GM_A, GM_C, GM_PHI, GM_SW, P_RW_A, P_RW_C, P_RW_SW, P_SIZE, P_WHITE,
                       apply_errors)
 from .static_imu import static_rotating_increments
-from .strapdown import PREV_SIZE, STATE_SIZE, velocity_update
+from .strapdown import PREV_SIZE, STATE_SIZE
 
 # rows of the per-trajectory array, tile by tile: X (n_tiles, NX, TILE), flattened
 X_STATE = 0                     # the mechanization state (STATE_SIZE rows, rins.nav.state)
@@ -75,9 +79,11 @@ X_BIAS = X_RW + 6               # constant bias per channel [rad/s, m/s^2] (with
 X_N2 = X_BIAS + 6               # largest |phi|^2 [rad^2] of an update so far
 X_DL = X_N2 + 1                 # largest |dlat| [rad] so far (the polynomials' range)
 X_M = X_DL + 1                  # the measured increments of the sample (work rows, 6)
-X_W = X_M + 6                   # the white-noise words of the sample, as float64 bits (3)
+X_W = X_M + 6                   # the white-noise words of the sample, as float64 bits (3);
+                                # then nav_stage's work rows
 X_S = X_W + 3                   # the trajectory's stream start (uint64 bits in a float64)
-NX = X_S + 1
+X_E = X_S + 1                   # the Earth terms of the update (work rows of nav_stage, 8)
+NX = X_E + 8
 # the counter layout
 SLOTS = 12
 SLOT_WHITE, SLOT_GM, SLOT_RW = 0, 3, 9
@@ -88,7 +94,8 @@ BLOCK = 512                     # samples of shared increments computed at once
 # trajectories of a tile: a compile-time constant, so that every row of a tile is a fixed
 # distance from the others and LLVM needs no run-time alias check to vectorise (with the
 # rows as separate arrays or a run-time stride it needed hundreds and did not); the tile's
-# NX x TILE floats (29 KB) stay in L1 through a block of samples
+# NX x TILE floats (34 KB, about L1's 32 KB) stay in L1 and L2 through a block of samples
+# (TILE = 128 measured no faster and pads a small K to twice as many lanes)
 TILE = 64
 # unsigned offsets of the rows in a tile (an unsigned index has no wrap-around select,
 # which hid the constant distances between the rows from LLVM)
@@ -97,6 +104,8 @@ _OV, _OP = np.uint64(4 * TILE), np.uint64(7 * TILE)
 _OR, _OM, _ON2 = np.uint64(X_PREV * TILE), np.uint64(X_M * TILE), np.uint64(X_N2 * TILE)
 _OW, _OS = np.uint64(X_W * TILE), np.uint64(X_S * TILE)
 _ODL = np.uint64(X_DL * TILE)
+_OE = np.uint64(X_E * TILE)
+_T6, _T7 = np.uint64(6 * TILE), np.uint64(7 * TILE)
 
 # multiply-adds fused (as mechanize): a third fewer floating-point instructions. A tile's
 # loops have a constant trip count that is a multiple of the vector width, so every
@@ -403,28 +412,41 @@ def nav_stage(X, o, dt, earth, lat0, h_ref, vertical):
     e_a, e_e2 = earth[0], earth[1]
     ge0, ge1, ge2, ge3, ge4 = earth[3], earth[4], earth[5], earth[6], earth[7]
     sL0, cL0 = math.sin(lat0), math.cos(lat0)
+    free = 1.0 - vertical
+    held = h_ref * vertical
+    # the update in six loops over the tile, each short: as one loop of 330 instructions
+    # (a dependency chain of some fifty operations: polynomials, the division, the
+    # quaternion products) it took 19 ns per trajectory, as these six 15.5 ns, the same
+    # bits to an ulp (interleaved A/B, one thread; likely the out-of-order window, which overlaps
+    # the iterations of a short loop but not of a long one; not profiled). The two
+    # halves of a tile side by side in one loop measured slower: LLVM placed them one
+    # after the other. Between the loops the work rows X_W (sin L, cos L,
+    # 1/sqrt(1 - e2 sin^2 L); then u; then q(-z)) and X_E .. X_E+7 (z, the N and U
+    # components of 2 omega_ie + omega_en, g, 1/(R_M + h), 1/((R_N + h) cos L); then
+    # q(phi))
+    #
+    # 1. Earth terms at t_{k-1}: rins.core.earth's radii and gravity spelled out; sine
+    #    and cosine of lat0 + dlat from those of lat0 and polynomials in dlat, 1/sqrt(w)
+    #    by its series, the five reciprocals of mechanize from one division (vector
+    #    square roots and divisions cost a dozen multiply-adds each)
     for l in range(np.uint64(TILE)):
         j = o + l
-        a0, a1, a2 = X[j + _OM], X[j + _OM + _T1], X[j + _OM + _T2]
-        b0, b1, b2 = X[j + _OM + _T3], X[j + _OM + _T4], X[j + _OM + _T5]
-        q0, q1, q2, q3 = X[j], X[j + _T1], X[j + _T2], X[j + _T3]
-        vE, vN, vU = X[j + _OV], X[j + _OV + _T1], X[j + _OV + _T2]
-        dlat, dlon, h = X[j + _OP], X[j + _OP + _T1], X[j + _OP + _T2]
-        pa0, pa1, pa2 = X[j + _OR], X[j + _OR + _T1], X[j + _OR + _T2]
-        pb0, pb1, pb2 = X[j + _OR + _T3], X[j + _OR + _T4], X[j + _OR + _T5]
-
-        # 1. Earth terms at t_{k-1}: rins.core.earth's radii and gravity spelled out; sine
-        #    and cosine of lat0 + dlat from those of lat0 and polynomials in dlat, 1/sqrt(w)
-        #    by its series, the five reciprocals of mechanize from one division (vector
-        #    square roots and divisions cost a dozen multiply-adds each)
+        dlat = X[j + _OP]
         sd, cd = sin_cos_small(dlat)
         sL = sL0 * cd + cL0 * sd
         cL = cL0 * cd - sL0 * sd
-        s2 = sL * sL
-        isq = inv_sqrt_1m(e_e2 * s2)
+        X[j + _OW] = sL
+        X[j + _OW + _T1] = cL
+        X[j + _OW + _T2] = inv_sqrt_1m(e_e2 * (sL * sL))
         ad = abs(dlat)
         dlo = X[j + _ODL]
         X[j + _ODL] = ad if ad > dlo else dlo
+    for l in range(np.uint64(TILE)):
+        j = o + l
+        vE, vN = X[j + _OV], X[j + _OV + _T1]
+        h = X[j + _OP + _T2]
+        sL, cL, isq = X[j + _OW], X[j + _OW + _T1], X[j + _OW + _T2]
+        s2 = sL * sL
         r_n = e_a * isq
         r_m = e_a * (1.0 - e_e2) * isq * isq * isq
         rh_m = r_m + h
@@ -440,52 +462,89 @@ def nav_stage(X, o, dt, earth, lat0, h_ref, vertical):
         wenE = -vN * i_m
         wenN = vE * i_n
         wenU = wenN * sL * i_c
-        z0 = wenE * dt
-        z1 = (wieN + wenN) * dt
-        z2 = (wieU + wenU) * dt
+        X[j + _OE] = wenE * dt
+        X[j + _OE + _T1] = (wieN + wenN) * dt
+        X[j + _OE + _T2] = (wieU + wenU) * dt
+        X[j + _OE + _T3] = 2.0 * wieN + wenN
+        X[j + _OE + _T4] = 2.0 * wieU + wenU
+        X[j + _OE + _T5] = g
+        X[j + _OE + _T6] = i_m
+        X[j + _OE + _T7] = i_n * i_c
 
-        # 2. coning
-        ph0 = a0 + (pa1 * a2 - pa2 * a1) * (1.0 / 12.0)
-        ph1 = a1 + (pa2 * a0 - pa0 * a2) * (1.0 / 12.0)
-        ph2 = a2 + (pa0 * a1 - pa1 * a0) * (1.0 / 12.0)
-
-        # 3. velocity: rotation compensation to second order, sculling
+    # 3. velocity: rotation compensation to second order, sculling, into the work rows
+    #    X_W (free again); then rins.core.strapdown.velocity_update with its
+    #    k = 2 omega_ie + omega_en from the work rows; 4. position:
+    #    rins.core.strapdown.position_update with 1/cos(lat) as a product
+    for l in range(np.uint64(TILE)):
+        j = o + l
+        a0, a1, a2 = X[j + _OM], X[j + _OM + _T1], X[j + _OM + _T2]
+        b0, b1, b2 = X[j + _OM + _T3], X[j + _OM + _T4], X[j + _OM + _T5]
+        pa0, pa1, pa2 = X[j + _OR], X[j + _OR + _T1], X[j + _OR + _T2]
+        pb0, pb1, pb2 = X[j + _OR + _T3], X[j + _OR + _T4], X[j + _OR + _T5]
         c0 = a1 * b2 - a2 * b1
         c1 = a2 * b0 - a0 * b2
         c2 = a0 * b1 - a1 * b0
-        u0 = (b0 + 0.5 * c0 + (a1 * c2 - a2 * c1) * (1.0 / 6.0)
-              + ((pa1 * b2 - pa2 * b1) + (pb1 * a2 - pb2 * a1)) * (1.0 / 12.0))
-        u1 = (b1 + 0.5 * c1 + (a2 * c0 - a0 * c2) * (1.0 / 6.0)
-              + ((pa2 * b0 - pa0 * b2) + (pb2 * a0 - pb0 * a2)) * (1.0 / 12.0))
-        u2 = (b2 + 0.5 * c2 + (a0 * c1 - a1 * c0) * (1.0 / 6.0)
-              + ((pa0 * b1 - pa1 * b0) + (pb0 * a1 - pb1 * a0)) * (1.0 / 12.0))
-        vE1, vN1, vU1 = velocity_update(q0, q1, q2, q3, u0, u1, u2, z0, z1, z2, wenE, wenN,
-                                        wenU, wieN, wieU, vE, vN, vU, g, dt, vE, vN, vU,
-                                        vertical)
+        X[j + _OW] = (b0 + 0.5 * c0 + (a1 * c2 - a2 * c1) * (1.0 / 6.0)
+                      + ((pa1 * b2 - pa2 * b1) + (pb1 * a2 - pb2 * a1)) * (1.0 / 12.0))
+        X[j + _OW + _T1] = (b1 + 0.5 * c1 + (a2 * c0 - a0 * c2) * (1.0 / 6.0)
+                            + ((pa2 * b0 - pa0 * b2) + (pb2 * a0 - pb0 * a2)) * (1.0 / 12.0))
+        X[j + _OW + _T2] = (b2 + 0.5 * c2 + (a0 * c1 - a1 * c0) * (1.0 / 6.0)
+                            + ((pa0 * b1 - pa1 * b0) + (pb0 * a1 - pb1 * a0)) * (1.0 / 12.0))
+    for l in range(np.uint64(TILE)):
+        j = o + l
+        q0, q1, q2, q3 = X[j], X[j + _T1], X[j + _T2], X[j + _T3]
+        vE, vN, vU = X[j + _OV], X[j + _OV + _T1], X[j + _OV + _T2]
+        z0, z1, z2 = X[j + _OE], X[j + _OE + _T1], X[j + _OE + _T2]
+        k1, k2, g = X[j + _OE + _T3], X[j + _OE + _T4], X[j + _OE + _T5]
+        i_m, i_nc = X[j + _OE + _T6], X[j + _OE + _T7]
+        u0, u1, u2 = X[j + _OW], X[j + _OW + _T1], X[j + _OW + _T2]
+        k0 = -vN * i_m                          # omega_en's E
+        n0, n1, n2 = quat_rotate(q0, q1, q2, q3, u0, u1, u2)
+        dvE = n0 - 0.5 * (z1 * n2 - z2 * n1)
+        dvN = n1 - 0.5 * (z2 * n0 - z0 * n2)
+        dvU = n2 - 0.5 * (z0 * n1 - z1 * n0)
+        vE1 = vE + dvE - (k1 * vU - k2 * vN) * dt
+        vN1 = vN + dvN - (k2 * vE - k0 * vU) * dt
+        # the vertical channel by exact products with free = 1 - vertical (0 or 1), not
+        # a branch, for which LLVM compiled the loop twice (0.6 s); + 0.0 makes a held
+        # v_U +0.0 as mechanize's, not -0.0
+        vU1 = free * (vU + dvU - ((k0 * vN - k1 * vE) + g) * dt) + 0.0
+        X[j + _OV], X[j + _OV + _T1], X[j + _OV + _T2] = vE1, vN1, vU1
+        X[j + _OP] += 0.5 * (vN + vN1) * i_m * dt
+        X[j + _OP + _T1] += 0.5 * (vE + vE1) * i_nc * dt
+        X[j + _OP + _T2] = held + free * (X[j + _OP + _T2] + 0.5 * (vU + vU1) * dt)
 
-        # 4. position: rins.core.strapdown.position_update with 1/cos(lat) as a product
-        dlat += 0.5 * (vN + vN1) * i_m * dt
-        dlon += 0.5 * (vE + vE1) * i_n * i_c * dt
-        if vertical == 1:
-            h = h_ref
-        else:
-            h += 0.5 * (vU + vU1) * dt
-
-        # 5. attitude (rins.core.strapdown.attitude_update on the Taylor branch)
+    # 2. coning and 5. attitude (rins.core.strapdown.attitude_update on the Taylor
+    #    branch): the quaternions of phi and -z into the work rows X_E+3 .. X_E+6 and
+    #    X_W, X_E+7 (the previous increments advance), then the products (split so, 4 %
+    #    faster than with the quaternions in the products' loop)
+    for l in range(np.uint64(TILE)):
+        j = o + l
+        a0, a1, a2 = X[j + _OM], X[j + _OM + _T1], X[j + _OM + _T2]
+        pa0, pa1, pa2 = X[j + _OR], X[j + _OR + _T1], X[j + _OR + _T2]
+        ph0 = a0 + (pa1 * a2 - pa2 * a1) * (1.0 / 12.0)
+        ph1 = a1 + (pa2 * a0 - pa0 * a2) * (1.0 / 12.0)
+        ph2 = a2 + (pa0 * a1 - pa1 * a0) * (1.0 / 12.0)
         e0, e1, e2, e3 = quat_small(ph0, ph1, ph2)
-        m0, m1, m2, m3 = quat_small(-z0, -z1, -z2)
+        m0, m1, m2, m3 = quat_small(-X[j + _OE], -X[j + _OE + _T1], -X[j + _OE + _T2])
+        X[j + _OE + _T3], X[j + _OE + _T4], X[j + _OE + _T5], X[j + _OE + _T6] = e0, e1, e2, e3
+        X[j + _OW], X[j + _OW + _T1], X[j + _OW + _T2], X[j + _OE + _T7] = m0, m1, m2, m3
+        n2 = ph0 * ph0 + ph1 * ph1 + ph2 * ph2
+        n2o = X[j + _ON2]
+        X[j + _ON2] = n2 if n2 > n2o else n2o
+        X[j + _OR], X[j + _OR + _T1], X[j + _OR + _T2] = a0, a1, a2
+        X[j + _OR + _T3] = X[j + _OM + _T3]
+        X[j + _OR + _T4] = X[j + _OM + _T4]
+        X[j + _OR + _T5] = X[j + _OM + _T5]
+    for l in range(np.uint64(TILE)):
+        j = o + l
+        q0, q1, q2, q3 = X[j], X[j + _T1], X[j + _T2], X[j + _T3]
+        e0, e1, e2, e3 = X[j + _OE + _T3], X[j + _OE + _T4], X[j + _OE + _T5], X[j + _OE + _T6]
+        m0, m1, m2, m3 = X[j + _OW], X[j + _OW + _T1], X[j + _OW + _T2], X[j + _OE + _T7]
         r0, r1, r2, r3 = quat_mul(q0, q1, q2, q3, e0, e1, e2, e3)
         r0, r1, r2, r3 = quat_mul(m0, m1, m2, m3, r0, r1, r2, r3)
         f = 1.5 - 0.5 * (r0 * r0 + r1 * r1 + r2 * r2 + r3 * r3)
-        n2 = ph0 * ph0 + ph1 * ph1 + ph2 * ph2
-
         X[j], X[j + _T1], X[j + _T2], X[j + _T3] = r0 * f, r1 * f, r2 * f, r3 * f
-        X[j + _OV], X[j + _OV + _T1], X[j + _OV + _T2] = vE1, vN1, vU1
-        X[j + _OP], X[j + _OP + _T1], X[j + _OP + _T2] = dlat, dlon, h
-        X[j + _OR], X[j + _OR + _T1], X[j + _OR + _T2] = a0, a1, a2
-        X[j + _OR + _T3], X[j + _OR + _T4], X[j + _OR + _T5] = b0, b1, b2
-        n2o = X[j + _ON2]
-        X[j + _ON2] = n2 if n2 > n2o else n2o
 
 
 # nogil: rins.montecarlo runs one call per thread, each on its own trajectories
