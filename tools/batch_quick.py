@@ -2,7 +2,7 @@
 trajectory-step of the full-rate loop, best of R, for the cases of tools.bench_batch.
 
     .venv/bin/python -m tools.batch_quick [--minutes M] [--K K] [--repeats R] [--threads 1,2]
-                                          [--cases 0,1,2] [--compile]
+                                          [--cases 0,1,2,3] [--compile]
 
 --compile: the seconds of the first call (run it with an empty NUMBA_CACHE_DIR).
 """
@@ -21,7 +21,7 @@ def main():
     ap.add_argument("--K", type=int, default=256)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--threads", default="1,2")
-    ap.add_argument("--cases", default="0,1,2")
+    ap.add_argument("--cases", default="0,1,2,3")
     ap.add_argument("--compile", action="store_true")
     a = ap.parse_args()
     if a.compile:

@@ -10,11 +10,13 @@ scenario at 100 Hz, K = 256 trajectories, best of 3; the single-trajectory figur
 ``simulate``'s fused static path on one thread (``timing['full_rate']``).
 Targets (issue 13): below 10 ns without noise and below 20 ns with noise on 2 cores.
 
-Measured on this 2-core machine, quiet (load average 0.7; nav_stage in six loops),
-single / batch 1 thread / batch 2 threads [ns per trajectory-step]: no noise 82.6 / 18.4 /
-9.9, white noise + Gauss-Markov 112.9 / 41.9 / 22.9, navigation preset 129.7 / 58.2 / 31.1:
-the no-noise target met, the noise one not (the six normals cost ~17 ns per core, each
-Markov triad ~4 ns). Against the kernel before the six loops, interleaved in one process
+Measured on this 2-core machine (load average 1.1; nav_stage in six loops), single /
+batch 1 thread / batch 2 threads [ns per trajectory-step]: no noise 80.5 / 18.7 / 9.8,
+white noise 97.1 / 34.1 / 17.7, white noise + Gauss-Markov 109.4 / 41.1 / 21.3,
+navigation preset 124.7 / 55.2 / 28.5: below both targets without noise and with white
+noise; each Markov bias state costs more beside it (the six normals ~17 ns per core, a
+Markov triad ~4 ns).
+Against the kernel before the six loops, interleaved in one process
 (load 1.6), 1 / 2 threads: 20.5 / 11.4 -> 18.5 / 10.7, 44.1 / 23.8 -> 42.2 / 23.1,
 59.0 / 31.0 -> 57.7 / 30.4. With the other core busy, two threads run no faster than one.
 A quicker look (2 min, cases and threads to choose): ``python -m tools.batch_quick``.
@@ -31,6 +33,8 @@ SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 CASES = (
     ("no noise (Eq. (10) bias only)", []),
+    ("white noise (ARW + VRW)", ["imu.gyro.arw=0.002 deg/sqrt(h)",
+                                 "imu.accel.vrw=5 ug/sqrt(Hz)"]),
     ("white noise + Gauss-Markov bias", ["imu.gyro.arw=0.002 deg/sqrt(h)",
                                          "imu.accel.vrw=5 ug/sqrt(Hz)",
                                          "imu.gyro.bias_instability=0.005 deg/h",

@@ -2,6 +2,7 @@
 
     .venv/bin/python -m tools.cold_start                       # the ship voyage, 60 s
     .venv/bin/python -m tools.cold_start scenarios/paper-3.1-rotating.yaml --set duration="60 s"
+    .venv/bin/python -m tools.cold_start --no-helper     # all compiling in the run's process
 
 Runs ``rins run SCENARIO -o TMP.h5 -q --set ...`` twice in child processes sharing one
 fresh, empty ``NUMBA_CACHE_DIR``: cold (every kernel compiled and written to the cache),
@@ -26,9 +27,13 @@ ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = ("scenarios/ship-dual-axis.yaml", ["duration=60 s"])
 
 
-def _child(scenario, sets, report):
-    """Run ``rins run`` in this process with a compile-event listener; write the report."""
+def _child(scenario, sets, report, helper=True):
+    """Run ``rins run`` in this process with a compile-event listener; write the report.
+    helper=False: without rins.warmup's helper (the whole compile work in one process)."""
     t0 = time.perf_counter()
+    if not helper:
+        from rins import warmup
+        warmup.start = lambda sc: None
     from numba.core import event as ev
 
     class Recorder(ev.Listener):
@@ -61,11 +66,13 @@ def _child(scenario, sets, report):
                                         "in_process": time.perf_counter() - t0}))
 
 
-def measure(scenario, sets, cache):
+def measure(scenario, sets, cache, helper=True):
     """(wall seconds of the child, its report) for one run with NUMBA_CACHE_DIR=cache."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache))
     with tempfile.NamedTemporaryFile("r", suffix=".json") as rep:
         cmd = [sys.executable, "-m", "tools.cold_start", "--child", rep.name, scenario]
+        if not helper:
+            cmd.append("--no-helper")
         for s in sets:
             cmd += ["--set", s]
         t0 = time.perf_counter()
@@ -80,13 +87,16 @@ def main(argv=None):
     p.add_argument("--set", action="append", default=None, dest="sets")
     p.add_argument("--child", metavar="REPORT", help=argparse.SUPPRESS)
     p.add_argument("--top", type=int, default=25, help="kernels listed (by self seconds)")
+    p.add_argument("--no-helper", action="store_true",
+                   help="without rins.warmup's helper process: the whole compile in the run")
     a = p.parse_args(argv)
     sets = DEFAULT[1] if a.sets is None and a.scenario == DEFAULT[0] else (a.sets or [])
     if a.child:
-        _child(a.scenario, sets, a.child)
+        _child(a.scenario, sets, a.child, helper=not a.no_helper)
         return
     with tempfile.TemporaryDirectory(prefix="rins-numba-cache-") as cache:
-        runs = {mode: measure(a.scenario, sets, cache) for mode in ("cold", "warm")}
+        runs = {mode: measure(a.scenario, sets, cache, helper=not a.no_helper)
+                for mode in ("cold", "warm")}
     print(f"rins run {a.scenario} {' '.join('--set ' + repr(s) for s in sets)}"
           f" on {os.cpu_count()} cores, empty NUMBA_CACHE_DIR then warm")
     kernels = runs["cold"][1]["kernels"]
