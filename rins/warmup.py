@@ -41,9 +41,12 @@ def start(sc):
     ``wait`` and ``kill``, for ``stop``), or None."""
     if not sc.trajectory.moving or (os.cpu_count() or 1) < 2 or _cached(_mechanization(sc)):
         return None
-    if hasattr(os, "fork"):
+    if sys.platform.startswith("linux"):
         return _fork(sc)
-    try:                            # no fork (Windows): a new interpreter, the scenario's text
+    # elsewhere a new interpreter, given the scenario's text: macOS's system libraries are
+    # not safe to use in a forked child (hence spawn as multiprocessing's default there),
+    # Windows has no fork
+    try:
         proc = subprocess.Popen([sys.executable, "-m", "rins.warmup"], stdin=subprocess.PIPE,
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                 start_new_session=True)

@@ -29,28 +29,27 @@ def test_nothing_is_started_for_a_static_run_or_a_warm_cache():
     warmup.stop(None)
 
 
-_TWO_PROCESSES = """
+_RUN_AFTER_HELPER = """
 import json, sys
 import rins
 from numba.core import event
 from rins import warmup
 sc = rins.load_scenario(sys.argv[1], ["duration=10 s"])
-if sys.argv[2] == "warm":
-    warmup.warm(sc)
-else:
-    compiled = []
+compiled = []
 
-    class Compiled(event.Listener):
-        def on_start(self, e):
-            compiled.append(e.data["dispatcher"].py_func.__qualname__)
 
-        def on_end(self, e):
-            pass
+class Compiled(event.Listener):
+    def on_start(self, e):
+        compiled.append(e.data["dispatcher"].py_func.__qualname__)
 
-    event.register("numba:compile", Compiled())
-    warmup.start = lambda sc: None       # this process alone, after the helper's
-    rins.simulate(sc)
-    print(json.dumps(compiled))
+    def on_end(self, e):
+        pass
+
+
+event.register("numba:compile", Compiled())
+warmup.start = lambda sc: None       # this process alone, after the helper's
+rins.simulate(sc)
+print(json.dumps(compiled))
 """
 
 
@@ -58,14 +57,15 @@ def test_after_the_helper_the_run_compiles_only_its_vehicle_integration(tmp_path
     # an empty cache; warm() in one process (the helper), then the run in another: the run
     # finds every kernel the helper compiled (the signatures are the run's own) and
     # compiles only what the helper leaves it, the vehicle's node integration
+    # (the helper as started where there is no fork: ``python -m rins.warmup``, the
+    # scenario's text on its stdin)
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
-    out = []
-    for step in ("warm", "run"):
-        r = subprocess.run([sys.executable, "-c", _TWO_PROCESSES, str(SHIP), step], env=env,
-                           cwd=ROOT, capture_output=True, text=True, check=True)
-        out.append(r.stdout)
-    compiled = set(json.loads(out[1]))
     ship = rins.load_scenario(SHIP, ["duration=10 s"])
+    subprocess.run([sys.executable, "-m", "rins.warmup"], input=ship.text, env=env, cwd=ROOT,
+                   capture_output=True, text=True, check=True)
+    r = subprocess.run([sys.executable, "-c", _RUN_AFTER_HELPER, str(SHIP)], env=env,
+                       cwd=ROOT, capture_output=True, text=True, check=True)
+    compiled = set(json.loads(r.stdout))
     helper = {k.py_func.__qualname__ for k, _ in warmup.generator_signatures(ship)}
     helper.add(warmup._mechanization(ship).py_func.__qualname__)
     assert "integrate_nodes" in compiled          # the cache was cold for what the helper left
@@ -103,8 +103,8 @@ def test_a_run_of_one_thread_starts_no_helper(monkeypatch):
 def test_a_dropped_helper_is_ended_and_reaped():
     # a run that raises drops its helper: the forked child is ended and reaped then, not
     # left compiling or as a zombie
-    if not hasattr(os, "fork"):
-        pytest.skip("no fork here: the helper is a subprocess.Popen")
+    if not sys.platform.startswith("linux"):
+        pytest.skip("not Linux: the helper is a subprocess.Popen")
     ship = rins.load_scenario(SHIP, ["duration=2 s"])
     child = warmup._fork(ship)
     pid = child.pid
