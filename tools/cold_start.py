@@ -4,14 +4,15 @@
     .venv/bin/python -m tools.cold_start scenarios/paper-3.1-rotating.yaml --set duration="60 s"
     .venv/bin/python -m tools.cold_start --no-helper     # all compiling in the run's process
 
-Runs ``rins run SCENARIO -o TMP.h5 -q --set ...`` twice in child processes sharing one
-fresh, empty ``NUMBA_CACHE_DIR``: cold (every kernel compiled and written to the cache),
-then warm (every kernel loaded from it). The child records numba's ``numba:compile``
-events (one per specialisation compiled, nested when a kernel compiles its callees while
-being typed) and prints, per kernel: the number of specialisations, the seconds inside its
-own compile less those of the callees compiled meanwhile (self), and with them (total);
-then the child's wall time from interpreter start to exit. Target (issue 13): the ship
-scenario cold in <= 10 s on this 2-core machine, the warm start unchanged.
+Runs ``rins run SCENARIO -o TMP.h5 -q --set ...`` in child processes, each cold run on a
+fresh, empty ``NUMBA_CACHE_DIR``: first as the plain command (``python -m rins.cli``),
+cold (``--repeat`` times, each on an empty cache) then warm on the last one's cache: these
+are the start times a user sees. Then once more cold with numba's ``numba:compile``
+events recorded (one per specialisation compiled, nested when a kernel compiles its callees
+while being typed), which prints per kernel: the number of specialisations, the seconds
+inside its own compile less those of the callees compiled meanwhile (self), and with them
+(total). Target (issue 13): the ship scenario cold in <= 10 s on this 2-core machine, the
+warm start unchanged.
 """
 import argparse
 import json
@@ -81,12 +82,33 @@ def measure(scenario, sets, cache, helper=True):
         return wall, json.loads(Path(rep.name).read_text())
 
 
+def plain(scenario, sets, cache, helper=True):
+    """Wall seconds of ``python -m rins.cli run SCENARIO ...`` with NUMBA_CACHE_DIR=cache
+    (helper=False: through this tool's child, without the helper, uninstrumented)."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache))
+    with tempfile.TemporaryDirectory() as tmp:
+        if helper:
+            cmd = [sys.executable, "-m", "rins.cli", "run", scenario, "-o",
+                   str(Path(tmp) / "out.h5"), "-q"]
+        else:
+            cmd = [sys.executable, "-c", "import sys; from rins import warmup, cli; "
+                   "warmup.start = lambda sc: None; sys.exit(cli.main(sys.argv[1:]))",
+                   "run", scenario, "-o", str(Path(tmp) / "out.h5"), "-q"]
+        for s in sets:
+            cmd += ["--set", s]
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, cwd=ROOT, env=env, stdout=subprocess.DEVNULL)
+        return time.perf_counter() - t0
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("scenario", nargs="?", default=DEFAULT[0])
     p.add_argument("--set", action="append", default=None, dest="sets")
     p.add_argument("--child", metavar="REPORT", help=argparse.SUPPRESS)
     p.add_argument("--top", type=int, default=25, help="kernels listed (by self seconds)")
+    p.add_argument("--repeat", type=int, default=3, help="plain cold runs (each on an "
+                                                           "empty cache)")
     p.add_argument("--no-helper", action="store_true",
                    help="without rins.warmup's helper process: the whole compile in the run")
     a = p.parse_args(argv)
@@ -94,28 +116,33 @@ def main(argv=None):
     if a.child:
         _child(a.scenario, sets, a.child, helper=not a.no_helper)
         return
+    helper = not a.no_helper
+    cold = []
+    for _ in range(a.repeat):
+        with tempfile.TemporaryDirectory(prefix="rins-numba-cache-") as cache:
+            cold.append(plain(a.scenario, sets, cache, helper))
+            warm = plain(a.scenario, sets, cache, helper)
     with tempfile.TemporaryDirectory(prefix="rins-numba-cache-") as cache:
-        runs = {mode: measure(a.scenario, sets, cache, helper=not a.no_helper)
-                for mode in ("cold", "warm")}
+        wall, rep = measure(a.scenario, sets, cache, helper)
     print(f"rins run {a.scenario} {' '.join('--set ' + repr(s) for s in sets)}"
-          f" on {os.cpu_count()} cores, empty NUMBA_CACHE_DIR then warm")
-    kernels = runs["cold"][1]["kernels"]
+          f" on {os.cpu_count()} cores, {'with' if helper else 'without'} the helper, "
+          f"load average {os.getloadavg()[0]:.1f}")
+    kernels = rep["kernels"]
     rows = sorted(kernels.items(), key=lambda kv: -kv[1][1])
-    print(f"   {'kernel (cold compile)':<58}{'specs':>6}{'self s':>9}{'total s':>9}")
+    print(f"   {'kernel (cold compile, in the run process)':<58}{'specs':>6}{'self s':>9}"
+          f"{'total s':>9}")
     for name, (count, own, total) in rows[:a.top]:
         print(f"   {name:<58}{count:>6}{own:>9.2f}{total:>9.2f}")
     rest = rows[a.top:]
     if rest:
         print(f"   {'(%d more)' % len(rest):<58}{sum(r[1][0] for r in rest):>6}"
               f"{sum(r[1][1] for r in rest):>9.2f}")
+    n = sum(v[0] for v in kernels.values())
     compiled = sum(v[1] for v in kernels.values())
-    for mode, (wall, rep) in runs.items():
-        n = sum(v[0] for v in rep["kernels"].values())
-        print(f"   {mode:<5} start: {wall:6.2f} s wall ({n} specialisations compiled, "
-              f"{sum(v[1] for v in rep['kernels'].values()):.2f} s in numba's compiler)")
-    print(f"   compile share of the cold start: {compiled / runs['cold'][0]:.0%}; target: cold "
-          f"<= 10 s for the ship voyage")
-
+    print(f"   instrumented cold run: {wall:.2f} s wall, {n} specialisations compiled in the "
+          f"run process, {compiled:.2f} s in numba's compiler")
+    print(f"   cold start: {' '.join(f'{c:.2f}' for c in cold)} s wall (median "
+          f"{sorted(cold)[len(cold) // 2]:.2f}); warm start: {warm:.2f} s; target: cold <= 10 s")
 
 if __name__ == "__main__":
     main()

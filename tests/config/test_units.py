@@ -142,3 +142,31 @@ def test_unparseable(value):
 def test_error_pickles():
     e = ScenarioError("a.b", "1 m", "an angle")
     assert str(pickle.loads(pickle.dumps(e))) == str(e)
+
+
+def test_a_broken_or_missing_pint_cache_gives_the_same_units(tmp_path):
+    # pint keeps its parsed definitions in the user's cache folder (XDG_CACHE_HOME here);
+    # a missing folder, a fresh cache and a cache file cut short (a process that was
+    # writing it) all give the same registry
+    import os
+    import subprocess
+    import sys
+    code = ("from rins.config.units import parse_quantity; "
+            "print(repr(parse_quantity('0.01 deg/h', 'angular_rate', 'k')), "
+            "repr(parse_quantity('25 ug/sqrt(Hz)', 'vrw', 'k')))")
+    env = dict(os.environ, XDG_CACHE_HOME=str(tmp_path / "cache"))
+
+    def run():
+        return subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                              text=True, check=True).stdout
+
+    first = run()                                    # no cache yet: made
+    pickles = list((tmp_path / "cache" / "pint").glob("*.pickle"))
+    assert pickles
+    assert run() == first                            # read from the cache
+    for p in pickles:
+        p.write_bytes(p.read_bytes()[:100])
+    assert run() == first                            # a cut-short file: built without it
+    rate, vrw = map(float, first.split())
+    assert rate == pytest.approx(0.01 * DEG / HOUR, rel=1e-15)
+    assert vrw == pytest.approx(25e-6 * G0, rel=1e-15)
