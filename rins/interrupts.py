@@ -18,6 +18,7 @@ Exit statuses follow the shell's convention, 128 + signal number: 130 (SIGINT), 
 """
 import os
 import signal
+import sys
 import threading
 from contextlib import contextmanager
 
@@ -70,6 +71,7 @@ class SignalGuard:
         self._old = {}
         self._timers = []
         self._active = False
+        self._old_hook = sys.unraisablehook
 
     def _redeliver(self, signum):
         if self._active:          # never after the handlers are gone: that would kill
@@ -83,15 +85,29 @@ class SignalGuard:
                 # raised in a __del__ or a weakref callback (llvmlite and h5py objects
                 # going away), the exception would be printed and dropped: deliver the
                 # signal again in a moment, outside the finalizer
-                timer = threading.Timer(0.02, self._redeliver, (signum,))
-                timer.daemon = True
-                self._timers.append(timer)
-                timer.start()
+                self._later(signum)
                 return
             raise Interrupted(signum)
 
+    def _later(self, signum):
+        timer = threading.Timer(0.02, self._redeliver, (signum,))
+        timer.daemon = True
+        self._timers.append(timer)
+        timer.start()
+
+    def _unraisable(self, unraisable):
+        # the Interrupted of a finalizer or weakref callback that _in_finalizer does not
+        # know (numba's type disposal, during a compile), which Python drops: not printed,
+        # and the signal delivered again in a moment, outside it
+        if isinstance(unraisable.exc_value, Interrupted):
+            self._later(unraisable.exc_value.signum)
+            return
+        self._old_hook(unraisable)
+
     def __enter__(self):
         self._active = True
+        self._old_hook = sys.unraisablehook
+        sys.unraisablehook = self._unraisable
         for s in SIGNALS:
             try:
                 self._old[s] = signal.signal(s, self._handler)
@@ -101,6 +117,7 @@ class SignalGuard:
 
     def __exit__(self, *exc):
         self._active = False
+        sys.unraisablehook = self._old_hook
         for t in self._timers:
             t.cancel()
         for s, old in self._old.items():
