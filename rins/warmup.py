@@ -15,7 +15,9 @@ the generator's kernels by signature (``generator_signatures``: numba compiles a
 signature without running it, so no vehicle is needed); the two meet in the middle.
 
 ``start(sc)`` starts it only when it can help: a moving vehicle, two cores or more, and the
-mechanization not yet in the cache (a warm start starts nothing). ``stop`` ends it when
+mechanization not yet in the cache (a warm start starts nothing); ``simulate`` asks only
+when it runs more than one thread. On Linux the helper is forked (it starts compiling at
+once), elsewhere a new interpreter given the scenario's text. ``stop`` ends it when
 the run has its kernels. Its output goes nowhere; it is in a session of its own, so a
 signal to the run's terminal does not reach it (it ends by itself after its compiles).
 """
