@@ -61,8 +61,7 @@ def start(sc):
 
 def _fork(sc):
     """A forked helper: it starts compiling at once, with this process's modules and parsed
-    scenario (a new interpreter spends ~1.4 s importing and parsing first, a third of the
-    time the two compile side by side). The child touches nothing but numba's compiler
+    scenario (a new interpreter spends ~1.4 s importing and parsing first). The child touches nothing but numba's compiler
     and the cache and leaves by ``os._exit``: no handler, finalizer or buffer of the run
     runs or flushes in it. Threads of this process (the dataset's idle writer) do not
     exist in the child; their locks are not taken there."""

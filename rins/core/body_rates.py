@@ -22,8 +22,9 @@ as in ``rins.core.static_imu``.
 ``body_rates``, the generator's point kernel, calls the kinematics of
 ``rins.core.vehicle`` (compiled once, for the node integration as well); ``_block``, the
 reference quadrature's, inlines them (``kinematics_core_inline``). The points are sparse
-(3.5-5.4 a second of motion), so the calls cost nothing that shows (233 against 209 ns a
-point) and spare ~2.5 s of a cold start's compiling (``python -m tools.cold_start``).
+(3.5-5.4 a second of motion), so the calls cost nothing that shows (335 against 313 ns a
+point at random times, ``make bench`` section 4) and spare ~2.5 s of a cold start's
+compiling (``python -m tools.cold_start``).
 numba's cache keys a kernel on its own file only (a hash: touching it is not enough), and
 a cached kernel carries the code of what it calls, so a change to the kinematics in
 ``rins/core/vehicle.py`` must also change this file (and ``tests/reference/quadrature.py``,
