@@ -9,6 +9,7 @@ the replacing rename is the last thing a run does. ``rins validate`` exits 1 whe
 fails its tolerance.
 """
 import argparse
+import gc
 import json
 import sys
 from pathlib import Path
@@ -328,11 +329,16 @@ def cmd_allan(args):
     return 0
 
 
-def main(argv=None):
+def main(argv=None, *, command=False):
+    """Run the command line ``argv`` (``sys.argv[1:]`` by default); the exit status.
+    command: the ``rins`` program itself (``console``), which imports pint as
+    ``_import_pint`` says."""
     # the handlers first: a signal during start-up (imports, loading the numba cache)
     # ends the program with one line as well
     with SignalGuard(at_exit="ignore") as guard:
         try:
+            if command:
+                _import_pint()
             status = _dispatch(argv, guard)
             sys.stdout.flush()           # a full device fails here, not at shutdown
             return status
@@ -394,5 +400,29 @@ def _dispatch(argv, guard):
         return 130
 
 
+def _import_pint():
+    """pint imported with dask hidden from it: pint imports dask at its own import when
+    dask is installed (the ``dask`` extra), 0.12 s of every command's start, for its
+    support of dask arrays, which rins never gives it. dask itself imports as ever
+    afterwards (``rins sweep --scheduler``). The program only (``main(command=True)``):
+    a program that imports rins keeps pint as it is."""
+    if "pint" not in sys.modules and "dask" not in sys.modules:
+        sys.modules["dask"] = None
+        try:
+            import pint  # noqa: F401
+        finally:
+            del sys.modules["dask"]
+
+
+def console(argv=None):
+    """The ``rins`` command: ``main`` (on ``sys.argv`` by default), then the exit without the
+    interpreter's last garbage collection (its objects frozen): that collection visits
+    every object numba's compiler left, 0.4 s of a cold run's exit on this machine
+    (``python -m tools.cold_start``). Files are closed by then; exit handlers still run."""
+    status = main(argv, command=True)
+    gc.freeze()
+    return status
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(console())

@@ -13,20 +13,28 @@ integrals, the sensors and last the mechanization. The helper takes the same lis
 its end: the mechanization and the sensors (called once on made-up increments), then
 the generator's kernels by signature (``generator_signatures``: numba compiles a
 signature without running it, so no vehicle is needed); the two meet in the middle.
+Where they meet, two pipes keep them from compiling one kernel twice: the helper says
+which kernel it has begun and ended, the run waits for one the helper is compiling
+(``_AwaitingCache``) and claims those it compiles, and the helper stops at a claimed one.
 
 ``start(sc)`` starts it only when it can help: a moving vehicle, two cores or more, and the
 mechanization not yet in the cache (a warm start starts nothing); ``simulate`` asks only
 when it runs more than one thread. On Linux the helper is forked (it starts compiling at
-once), elsewhere a new interpreter given the scenario's text. ``stop`` ends it when
-the run has its kernels. Its output goes nowhere; it is in a session of its own, so a
-signal to the run's terminal does not reach it (it ends by itself after its compiles).
+once; the run's objects frozen out of the garbage collector meanwhile, so that neither
+process copies the pages a collection would write), elsewhere a new interpreter given
+the scenario's text (without the pipes). ``stop`` ends it when the run has its kernels.
+Its output goes nowhere; it is in a session of its own, so a signal to the run's
+terminal does not reach it (it ends by itself after its compiles).
 """
+import gc
 import os
+import select
 import signal
 import subprocess
 import sys
 import time
 import warnings
+import weakref
 
 import numpy as np
 
@@ -60,21 +68,49 @@ def start(sc):
 
 
 def _fork(sc):
-    """A forked helper: it starts compiling at once, with this process's modules and parsed
-    scenario (a new interpreter spends ~1.4 s importing and parsing first). The child touches nothing but numba's compiler
-    and the cache and leaves by ``os._exit``: no handler, finalizer or buffer of the run
-    runs or flushes in it. Threads of this process (the dataset's idle writer) do not
-    exist in the child; their locks are not taken there."""
+    """A forked helper: it starts compiling at once, with this process's modules and
+    parsed scenario (a new interpreter spends ~1.4 s importing and parsing first). The
+    child touches nothing but numba's compiler, the cache and its two pipes and leaves
+    by ``os._exit``: no handler, finalizer or buffer of the run runs or flushes in it.
+    Threads of this process (the dataset's idle writer) do not exist in the child; their
+    locks are not taken there.
+
+    The meeting in the middle, by two pipes: the child reports when it begins and ends
+    each item of ``_items(sc)``, and the run waits for an item the helper is compiling
+    instead of compiling it a second time (``_AwaitingCache``); the run claims an item
+    it compiles itself, and the child, on coming to a claimed item, stops (the run,
+    which goes the other way, has every later item)."""
+    try:
+        progress_r, progress_w = os.pipe()
+        claims_r, claims_w = os.pipe()
+    except OSError:
+        return None
     with warnings.catch_warnings():     # Python >= 3.12 warns of fork beside threads
         warnings.simplefilter("ignore", DeprecationWarning)
+        # the objects of this process frozen out of the garbage collector: a collection
+        # writes to every object it visits, and each page so written is copied, in both
+        # processes, after a fork (measured: both began compiling 0.35 s later)
+        froze = gc.get_freeze_count() == 0
+        if froze:
+            gc.freeze()
         try:
             pid = os.fork()
         except OSError:
+            pid = None
+    if pid != 0:
+        os.close(progress_w)
+        os.close(claims_r)
+        if pid is None:
+            os.close(progress_r)
+            os.close(claims_w)
+            if froze:
+                gc.unfreeze()
             return None
-    if pid:
-        return _Child(pid)
+        return _Child(pid, progress_r, claims_w, _items(sc), froze)
     status = 1
     try:
+        os.close(progress_r)
+        os.close(claims_w)
         os.setsid()                     # a signal to the run's terminal does not reach it
         for s in (signal.SIGINT, signal.SIGTERM, getattr(signal, "SIGHUP", None)):
             if s is not None:
@@ -82,18 +118,121 @@ def _fork(sc):
         null = os.open(os.devnull, os.O_RDWR)
         for fd in (0, 1, 2):
             os.dup2(null, fd)
-        warm(sc)
+        warm(sc, report=_Reporter(progress_w, claims_r))
         status = 0
     finally:
         os._exit(status)
 
 
-class _Child:
-    """A forked helper's pid with the part of ``subprocess.Popen`` that ``stop`` uses; it
-    is ended and reaped when dropped (a run that raises does not leave it behind)."""
+def _lines(fd, buf, timeout=0.0):
+    """(complete lines read from fd within timeout [s], the rest, False at end of file)."""
+    ready, _, _ = select.select([fd], [], [], timeout)
+    if not ready:
+        return [], buf, True
+    data = os.read(fd, 4096)
+    if not data:
+        return [], buf, False
+    *lines, rest = (buf + data).split(b"\n")
+    return lines, rest, True
 
-    def __init__(self, pid):
+
+class _Reporter:
+    """The child's side of the pipes: ``report(tag, i)`` writes ``tag i`` (begin, end)
+    and tells, for tag begin, whether the item is the run's (claimed: stop here). A pipe
+    the run has closed (it is done with the helper) is ignored."""
+
+    def __init__(self, progress, claims):
+        self.progress, self.claims, self._buf = progress, claims, b""
+        self.claimed = None
+
+    def __call__(self, tag, i):
+        while self.claims is not None:
+            lines, self._buf, alive = _lines(self.claims, self._buf)
+            for line in lines:
+                c = int(line.split()[1])
+                self.claimed = c if self.claimed is None else min(self.claimed, c)
+            if not alive:
+                self.claims = None
+            if not lines:
+                break
+        if tag == "begin" and self.claimed is not None and i >= self.claimed:
+            return False
+        try:
+            os.write(self.progress, b"%s %d\n" % (tag.encode(), i))
+        except OSError:
+            pass
+        return True
+
+
+class _Child:
+    """A forked helper's pid with the part of ``subprocess.Popen`` that ``stop`` uses, and
+    its progress (``begun``, ``ended``: indices into its items) read from its pipe. While
+    it runs, the caches of its items' kernels wait for it (``_AwaitingCache``). It is ended
+    and reaped when dropped (a run that raises does not leave it behind)."""
+
+    #: the longest wait for one kernel the helper is compiling [s]; then the run compiles
+    #: it itself (the slowest kernel takes ~3 s on this machine)
+    WAIT = 60.0
+
+    def __init__(self, pid, progress=None, claims=None, items=(), froze=False):
         self.pid, self.returncode = pid, None
+        self.progress, self.claims = progress, claims
+        self.begun, self.ended = set(), set()
+        self._buf = b""
+        self._froze = froze
+        self._caches = []
+        for i, (kernel, _) in enumerate(items):
+            cache = getattr(kernel, "_cache", None)
+            if cache is not None and not isinstance(cache, _AwaitingCache):
+                kernel._cache = _AwaitingCache(cache, self, i)
+                self._caches.append(kernel)
+
+    def read(self, timeout=0.0):
+        """Take in what the helper has reported, waiting up to timeout [s] for it."""
+        if self.progress is None:
+            return
+        lines, self._buf, alive = _lines(self.progress, self._buf, timeout)
+        for line in lines:
+            tag, i = line.split()
+            (self.begun if tag == b"begin" else self.ended).add(int(i))
+        if not alive:                   # the helper has ended
+            os.close(self.progress)
+            self.progress = None
+
+    def busy_with(self, i):
+        """True while the helper compiles item i (it has begun and not ended it)."""
+        self.read()
+        return i in self.begun and i not in self.ended and self.progress is not None
+
+    def wait_for(self, i):
+        """Wait until the helper has ended item i, has ended itself, or WAIT has passed."""
+        end = time.monotonic() + self.WAIT
+        while self.busy_with(i) and time.monotonic() < end:
+            self.read(min(0.5, max(0.0, end - time.monotonic())))
+
+    def claim(self, i):
+        """Tell the helper that the run compiles item i itself."""
+        if self.claims is not None:
+            try:
+                os.write(self.claims, b"claim %d\n" % i)
+            except OSError:
+                pass
+
+    def close(self):
+        """Stop working with the helper: the kernels' own caches back, the pipes closed,
+        the garbage collector's frozen objects (``_fork``) given back to it."""
+        if self._froze:
+            self._froze = False
+            gc.unfreeze()
+        for kernel in self._caches:
+            if isinstance(kernel._cache, _AwaitingCache):
+                kernel._cache = kernel._cache.inner
+        self._caches = []
+        for name in ("progress", "claims"):
+            fd = getattr(self, name)
+            if fd is not None:
+                os.close(fd)
+                setattr(self, name, None)
 
     def poll(self):
         if self.returncode is None:
@@ -130,6 +269,34 @@ class _Child:
         stop(self)
 
 
+class _AwaitingCache:
+    """A kernel's numba cache (``Dispatcher._cache``) in the run while the helper works:
+    on a miss while the helper compiles the kernel, it waits for the helper and looks
+    again (the helper began it earlier, so it ends it sooner than the run could compile
+    it: before, the two processes compiled the kernel where they met twice, 0.5 to 0.7 s
+    of the cold start); on a miss of a kernel the helper has not begun, the run claims
+    it. Everything else goes to the kernel's own cache. It refers to the helper weakly:
+    a dropped helper (a run that raised) is ended and gives the kernels their caches
+    back."""
+
+    def __init__(self, inner, helper, i):
+        self.inner, self._helper, self._i = inner, weakref.ref(helper), i
+
+    def load_overload(self, sig, target_context):
+        cres = self.inner.load_overload(sig, target_context)
+        helper = self._helper()
+        if cres is None and helper is not None:
+            if helper.busy_with(self._i):
+                helper.wait_for(self._i)
+                cres = self.inner.load_overload(sig, target_context)
+            elif self._i not in helper.begun:
+                helper.claim(self._i)
+        return cres
+
+    def __getattr__(self, name):
+        return getattr(self.inner, name)
+
+
 def _mechanization(sc):
     """The mechanization kernel ``simulate`` runs for ``sc`` (as its ``general`` flag)."""
     from .core.strapdown import mechanize
@@ -140,6 +307,8 @@ def _mechanization(sc):
 
 def stop(proc):
     """End the helper if it still runs (the run has compiled or loaded what it needs)."""
+    if isinstance(proc, _Child):
+        proc.close()
     if proc is not None and proc.poll() is None:
         proc.terminate()
         try:
@@ -188,12 +357,25 @@ def generator_signatures(sc):
     return [row for row in table if row is not None]
 
 
-def warm(sc, n=1024):
+def _items(sc):
+    """The helper's work, in its order: (kernel, argument types) with the mechanization
+    first (``warm`` calls it, its types are None here), then ``generator_signatures``."""
+    return [(_mechanization(sc), None), *generator_signatures(sc)]
+
+
+def warm(sc, n=1024, report=None):
     """Compile (or load) the kernels of ``sc``'s run but its vehicle's kinematics, last
     needed first: the mechanization and the sensor model, each called once with the
     argument types ``rins.simulation.simulate`` gives it (n samples of made-up increments;
     the results are thrown away), then ``generator_signatures(sc)``, compiled by
-    signature without running (numba's ``Dispatcher.compile``)."""
+    signature without running (numba's ``Dispatcher.compile``). report: optional
+    callable ``(tag, i)``, told "begin" and "end" of item i of ``_items(sc)``; a false
+    answer to "begin" stops here (the forked helper's ``_Reporter``: the run has it)."""
+    if report is None:
+        def report(tag, i):
+            return True
+    if not report("begin", 0):
+        return
     from . import earth as _earth
     from .core.strapdown import STATE_SIZE, VERTICAL_MODES, mechanize
     from .core.strapdown_nsample import mechanize_nsample
@@ -222,8 +404,12 @@ def warm(sc, n=1024):
                           new_hist(state, th[0], dv[0]), 1, sc.output_every, out,
                           nav.samples, family, int(nav.midpoint))
     SensorModel(sc.imu, sc.dt, sc.seed).corrupt(th, dv, mth, mdv)
-    for kernel, args in generator_signatures(sc):
+    report("end", 0)
+    for i, (kernel, args) in enumerate(generator_signatures(sc), 1):
+        if not report("begin", i):
+            return              # the run has this item and every later one
         kernel.compile(args)
+        report("end", i)
 
 
 if __name__ == "__main__":

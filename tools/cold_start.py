@@ -11,7 +11,8 @@ are the start times a user sees. Then once more cold with numba's ``numba:compil
 events recorded (one per specialisation compiled, nested when a kernel compiles its callees
 while being typed), which prints per kernel: the number of specialisations, the seconds
 inside its own compile less those of the callees compiled meanwhile (self), and with them
-(total). Target (issue 13): the ship scenario cold in <= 10 s on this 2-core machine, the
+(total), and the timeline of the top-level compiles of the run and of its helper (the
+forked helper inherits the event listener). Target (issue 13): the ship scenario cold in <= 10 s on this 2-core machine, the
 warm start unchanged.
 """
 import argparse
@@ -37,6 +38,11 @@ def _child(scenario, sets, report, helper=True):
         warmup.start = lambda sc: None
     from numba.core import event as ev
 
+    # the timeline of both processes: the forked helper inherits this listener and the
+    # file (line-buffered appends of whole lines), and tells its pid by its lines
+    log = open(report + ".timeline", "a", buffering=1)
+    pid = os.getpid()
+
     class Recorder(ev.Listener):
         def __init__(self):
             self.stack = []
@@ -47,8 +53,15 @@ def _child(scenario, sets, report, helper=True):
 
         def on_end(self, event):
             disp, start, inner = self.stack.pop()
-            total = time.perf_counter() - start
-            k = self.kernels[f"{disp.py_func.__module__}.{disp.py_func.__qualname__}"]
+            now = time.perf_counter()
+            total = now - start
+            name = f"{disp.py_func.__module__}.{disp.py_func.__qualname__}"
+            if not self.stack:
+                log.write(json.dumps(["run" if os.getpid() == pid else "helper",
+                                      start - t0, now - t0, name]) + "\n")
+            if os.getpid() != pid:
+                return
+            k = self.kernels[name]
             k[0] += 1
             k[1] += total - inner
             k[2] += total
@@ -57,14 +70,16 @@ def _child(scenario, sets, report, helper=True):
 
     rec = Recorder()
     ev.register("numba:compile", rec)
-    from rins.cli import main
+    from rins.cli import console
     with tempfile.TemporaryDirectory() as tmp:
         argv = ["run", scenario, "-o", str(Path(tmp) / "out.h5"), "-q"]
         for s in sets:
             argv += ["--set", s]
-        status = main(argv)
+        status = console(argv)
     Path(report).write_text(json.dumps({"status": status, "kernels": rec.kernels,
                                         "in_process": time.perf_counter() - t0}))
+    log.write(json.dumps(["run", time.perf_counter() - t0, time.perf_counter() - t0,
+                          "(end)"]) + "\n")
 
 
 def measure(scenario, sets, cache, helper=True):
@@ -79,7 +94,12 @@ def measure(scenario, sets, cache, helper=True):
         t0 = time.perf_counter()
         subprocess.run(cmd, check=True, cwd=ROOT, env=env, stdout=subprocess.DEVNULL)
         wall = time.perf_counter() - t0
-        return wall, json.loads(Path(rep.name).read_text())
+        out = json.loads(Path(rep.name).read_text())
+        time.sleep(0.5)                 # a helper still running writes its last lines
+        tl = Path(rep.name + ".timeline")
+        out["timeline"] = [json.loads(line) for line in tl.read_text().splitlines()]
+        tl.unlink()
+        return wall, out
 
 
 def plain(scenario, sets, cache, helper=True):
@@ -92,7 +112,7 @@ def plain(scenario, sets, cache, helper=True):
                    str(Path(tmp) / "out.h5"), "-q"]
         else:
             cmd = [sys.executable, "-c", "import sys; from rins import warmup, cli; "
-                   "warmup.start = lambda sc: None; sys.exit(cli.main(sys.argv[1:]))",
+                   "warmup.start = lambda sc: None; sys.exit(cli.console(sys.argv[1:]))",
                    "run", scenario, "-o", str(Path(tmp) / "out.h5"), "-q"]
         for s in sets:
             cmd += ["--set", s]
@@ -137,6 +157,10 @@ def main(argv=None):
     if rest:
         print(f"   {'(%d more)' % len(rest):<58}{sum(r[1][0] for r in rest):>6}"
               f"{sum(r[1][1] for r in rest):>9.2f}")
+    print("   timeline of the instrumented run (seconds from the start of its Python code; "
+          "top-level compiles only, their callees inside):")
+    for who, start, end, name in sorted(rep["timeline"], key=lambda r: (r[0] != "run", r[1])):
+        print(f"     {who:<7}{start:7.2f} {end:7.2f}  {name}")
     n = sum(v[0] for v in kernels.values())
     compiled = sum(v[1] for v in kernels.values())
     print(f"   instrumented cold run: {wall:.2f} s wall, {n} specialisations compiled in the "

@@ -20,7 +20,8 @@ integrand and converges to rounding (docs/motion.md). Sample 0 covers (-dt, 0],
 as in ``rins.core.static_imu``.
 
 ``body_rates``, the generator's point kernel, calls the kinematics of
-``rins.core.vehicle`` (compiled once, for the node integration as well); ``_block``, the
+``rins.core.vehicle`` (compiled once, for the node integration as well; its thin
+wrappers, such as ``dlat_hermite_d``, numba inlines); ``_block``, the
 reference quadrature's, inlines them (``kinematics_core_inline``). The points are sparse
 (3.5-5.4 a second of motion), so the calls cost nothing that shows (335 against 313 ns a
 point at random times, ``make bench`` section 4) and spare ~2.5 s of a cold start's

@@ -224,7 +224,13 @@ def ship_phases(t, ship):
     return (s0, s1, s2, s3, s4, s5), (c0, c1, c2, c3, c4, c5)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+# The thin wrappers (kinematics, dcm_rate, _node_derivs, dlat_hermite, dlat_hermite_d:
+# calls with at most an addition or a division of their own) are inlined by numba: typed
+# at a call site they cost next to nothing, while each as a kernel of its own took ~0.1 s
+# of a cold start (its compile, and LLVM optimising once more the callees linked into
+# it; ``python -m tools.cold_start --no-helper``). Inlined at numba's level they keep
+# their operations and so their bits.
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def kinematics(t, seg, ship, par):
     """``kinematics_core`` at t with the ship phases computed here."""
     sn, cs = ship_phases(t, ship)
@@ -248,7 +254,7 @@ def dcm_rate_trig(sps, cps, sth, cth, sga, cga, psid, thetad, gammad):
     return C, w
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def dcm_rate(psi, theta, gamma, psid, thetad, gammad):
     """C_b_n (9-tuple, row major) and omega_nb^b (3-tuple) from Euler angles and rates [rad, rad/s]."""
     return dcm_rate_trig(math.sin(psi), math.cos(psi), math.sin(theta), math.cos(theta),
@@ -316,7 +322,7 @@ def hermite5_d(u, H, y0, y1, d0, d1, s0, s1):
     return y, dy, ddy
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _node_derivs(t, y0, y1, seg, ship, par, earth):
     kin = kinematics(t, seg, ship, par)
     return _pos_rates(earth, par[PAR_LAT0] + y0, kin[0], kin[1], kin[2], kin[3], kin[4], kin[6])
@@ -406,7 +412,7 @@ def node_interval(tn, t, j):
     return j
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def dlat_hermite(t, j, tn, Y, F, Fd):
     """Latitude offset [rad] at t by quintic Hermite interpolation in interval j."""
     H = tn[j + 1] - tn[j]
@@ -414,7 +420,7 @@ def dlat_hermite(t, j, tn, Y, F, Fd):
                     Fd[j, 0], Fd[j + 1, 0])
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def dlat_hermite_d(t, j, tn, Y, F, Fd):
     """Latitude offset [rad] and its first two time derivatives at t (interval j)."""
     H = tn[j + 1] - tn[j]
