@@ -115,6 +115,32 @@ def test_markov_states_keep_their_steady_and_random_walk_variances():
     assert abs(rw.std() / (q * np.sqrt(sc.dt * (n + 1))) - 1) < 5 / np.sqrt(2 * K)
 
 
+def test_both_sensors_markov_states_are_independent():
+    # both sensors with Gauss-Markov states (words of their own, slots 3 + 3 t + m): each
+    # keeps its steady variance, the gyro's and the accelerometer's are uncorrelated,
+    # and a gyro's states are the same bits whether or not the accelerometer has one
+    K, n = 4096, 300
+    gyro = ["imu.gyro.bias_instability=0.01 deg/h", "imu.gyro.bias_model=gauss_markov",
+            "imu.gyro.bias_correlation_time=2 s"]
+    accel = ["imu.accel.bias_instability=50 ug", "imu.accel.bias_model=gauss_markov",
+             "imu.accel.bias_correlation_time=3 s"]
+    from rins.sensors.processes import gm_components
+    both = BatchPlan(_sc("60 s", gyro + accel), np.arange(K))
+    alone = BatchPlan(_sc("60 s", gyro), np.arange(K))
+    both.increments(1, n)
+    alone.increments(1, n)
+    sc = _sc("60 s", gyro + accel)
+    for c, sensor in ((0, sc.imu.gyro), (1, sc.imu.gyro), (3, sc.imu.accel), (5, sc.imu.accel)):
+        i = c % 3
+        sigma = gm_components("gauss_markov", sensor.bias_instability[i],
+                              sensor.bias_correlation_time[i])[0][1]
+        assert abs(both.rows(B.X_GM + c).std() / sigma - 1) < 5 / np.sqrt(2 * K), c
+    for g, a in ((0, 3), (1, 4), (2, 5), (0, 5)):
+        r = np.corrcoef(both.rows(B.X_GM + g), both.rows(B.X_GM + a))[0, 1]
+        assert abs(r) < 5 / np.sqrt(K), (g, a, r)
+    for c in range(3):
+        assert np.array_equal(both.rows(B.X_GM + c), alone.rows(B.X_GM + c))
+
 @pytest.mark.parametrize("sets, key", [
     (["imu.gyro.quantization=1e-7 rad"], "imu.gyro.quantization"),
     (["imu.accel.scale_factor_asymmetry=100 ppm"], "imu.accel.scale_factor_asymmetry"),
