@@ -125,9 +125,12 @@ def _fork(sc):
 
 
 def _lines(fd, buf, timeout=0.0):
-    """(complete lines read from fd within timeout [s], the rest, False at end of file)."""
-    ready, _, _ = select.select([fd], [], [], timeout)
-    if not ready:
+    """(complete lines read from fd within timeout [s], the rest, False at end of file).
+    ``poll``, not ``select``: a process with a thousand files open has descriptors that
+    ``select`` refuses."""
+    poller = select.poll()
+    poller.register(fd, select.POLLIN)
+    if not poller.poll(int(timeout * 1000)):
         return [], buf, True
     data = os.read(fd, 4096)
     if not data:
