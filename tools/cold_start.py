@@ -12,7 +12,7 @@ events recorded (one per specialisation compiled, nested when a kernel compiles 
 while being typed), which prints per kernel: the number of specialisations, the seconds
 inside its own compile less those of the callees compiled meanwhile (self), and with them
 (total), and the timeline of the top-level compiles of the run and of its helper (the
-forked helper inherits the event listener). Target (issue 13): the ship scenario cold in <= 10 s on this 2-core machine, the
+forked helper inherits the event listener), with the moment the helper is started. Target (issue 13): the ship scenario cold in <= 10 s on this 2-core machine, the
 warm start unchanged.
 """
 import argparse
@@ -33,8 +33,8 @@ def _child(scenario, sets, report, helper=True):
     """Run ``rins run`` in this process with a compile-event listener; write the report.
     helper=False: without rins.warmup's helper (the whole compile work in one process)."""
     t0 = time.perf_counter()
+    from rins import warmup
     if not helper:
-        from rins import warmup
         warmup.start = lambda sc: None
     from numba.core import event as ev
 
@@ -70,6 +70,14 @@ def _child(scenario, sets, report, helper=True):
 
     rec = Recorder()
     ev.register("numba:compile", rec)
+    start = warmup.start
+
+    def timed_start(sc):
+        now = time.perf_counter() - t0
+        log.write(json.dumps(["run", now, now, "(helper started)"]) + "\n")
+        return start(sc)
+
+    warmup.start = timed_start
     from rins.cli import console
     with tempfile.TemporaryDirectory() as tmp:
         argv = ["run", scenario, "-o", str(Path(tmp) / "out.h5"), "-q"]
