@@ -89,7 +89,7 @@ def _fork(sc):
         warnings.simplefilter("ignore", DeprecationWarning)
         # the objects of this process frozen out of the garbage collector: a collection
         # writes to every object it visits, and each page so written is copied, in both
-        # processes, after a fork (measured: both began compiling 0.35 s later)
+        # processes, after a fork (measured: without it both began compiling 0.35 s later)
         froze = gc.get_freeze_count() == 0
         if froze:
             gc.freeze()
