@@ -29,7 +29,7 @@ import math
 
 import numpy as np
 
-from .core.earth import gravity, radii  # noqa: F401  (kernels, re-exported for the Python layer)
+from .core import earth as _kernels
 
 OMEGA_IE = 7.292115e-5          # rad/s, WGS-84 Earth rotation rate
 A_WGS84 = 6378137.0             # m
@@ -63,6 +63,21 @@ def from_scenario(earth_cfg):
     if earth_cfg.model == "wgs84":
         return wgs84()
     return spherical(earth_cfg.radius, earth_cfg.gravity)
+
+
+def radii(earth, sin_lat):
+    """Meridian and prime-vertical radii of curvature (R_M, R_N) [m] at sin(latitude):
+    the kernels' formula (``rins.core.earth.radii_w``) run as Python on scalars, since
+    the Python layer calls it a few times a run (compiled for those calls, the kernel
+    took 0.1-0.2 s of a cold start, ``python -m tools.cold_start``)."""
+    r_m, r_n, _ = _kernels.radii_w.py_func(earth, sin_lat)
+    return r_m, r_n
+
+
+def gravity(earth, sin_lat, height):
+    """Magnitude of normal gravity [m/s^2] at sin(latitude) and ``height`` [m]: the
+    kernel ``rins.core.earth.gravity`` run as Python on scalars (see ``radii``)."""
+    return _kernels.gravity.py_func(earth, sin_lat, height)
 
 
 def radii_array(earth, sin_lat):

@@ -1,4 +1,6 @@
 """Earth models against published WGS-84 values and the spherical limit."""
+import os
+
 import numpy as np
 import pytest
 
@@ -44,3 +46,50 @@ def test_array_radii_match_kernel():
     rm, rn = earth.radii_array(e, s)
     for i, si in enumerate(s):
         assert (rm[i], rn[i]) == pytest.approx(earth.radii(e, si), rel=1e-15)
+
+
+def test_the_python_layer_formulas_are_the_kernels_to_the_bit():
+    # rins.earth.radii and gravity run the kernels' formulas as Python (no compile for a
+    # few scalar calls); the compiled kernels, which the mechanization calls, must give
+    # the same bits
+    from rins.core import earth as kernels
+    rng = np.random.default_rng(7)
+    for e in (earth.wgs84(), earth.spherical()):
+        for s, h in zip(rng.uniform(-1.0, 1.0, 200), rng.uniform(-500.0, 12000.0, 200)):
+            assert earth.radii(e, s) == kernels.radii(e, s)
+            assert earth.gravity(e, s, h) == kernels.gravity(e, s, h)
+
+
+_CALLEE_FIRST = """
+import os
+
+import numpy as np
+from rins import earth
+from rins.core import earth as kernels
+from rins.core.strapdown import STATE_SIZE, mechanize
+# the contracting mechanization compiled first: radii and gravity compile as its callees
+n = 8
+state = np.zeros(STATE_SIZE)
+state[0] = 1.0
+mechanize(np.full((n, 3), 1e-6), np.full((n, 3), 1e-4), 0.01, earth.wgs84(),
+          np.array([0.5, 0.1, 0.0]), 0, state, np.zeros(6), 1, 1, np.empty((n + 1, STATE_SIZE)))
+rng = np.random.default_rng(3)
+e = earth.wgs84()
+bad = 0
+for s, h in zip(rng.uniform(-1.0, 1.0, 2000), rng.uniform(-500.0, 12000.0, 2000)):
+    bad += earth.gravity(e, s, h) != kernels.gravity(e, s, h)
+    bad += earth.radii(e, s) != kernels.radii(e, s)
+print(bad)
+"""
+
+
+def test_a_kernel_compiled_as_a_contracting_kernels_callee_keeps_its_bits(tmp_path):
+    # numba gives a kernel without an explicit fastmath the flags of the kernel that first
+    # compiles it as a callee: radii and gravity say fastmath=False, so compiled first
+    # inside the mechanization (fastmath "contract") they are still the plain formulas
+    import subprocess
+    import sys
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    r = subprocess.run([sys.executable, "-c", _CALLEE_FIRST], env=env, capture_output=True,
+                       text=True, check=True)
+    assert r.stdout.split() == ["0"], r.stdout

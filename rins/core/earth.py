@@ -19,14 +19,19 @@ def radii_w(earth, sin_lat):
     return r_m, r_n, w
 
 
-@njit(cache=True)
+# fastmath=False given, not left out: numba gives a kernel without it the fastmath of
+# the first kernel that compiles it as a callee (numba.core.cpu: inherit_if_not_set),
+# so a contracting caller compiled first (the mechanization, the batch) would leave a
+# contracted copy in the cache for every later caller, and the bits would depend on
+# the order of compiling
+@njit(cache=True, fastmath=False)
 def radii(earth, sin_lat):
     """Meridian and prime-vertical radii of curvature (R_M, R_N) [m] at sin(latitude)."""
     r_m, r_n, _ = radii_w(earth, sin_lat)
     return r_m, r_n
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=False)
 def gravity(earth, sin_lat, height):
     """Magnitude of normal gravity [m/s^2] at sin(latitude) and ``height`` [m]."""
     s2 = sin_lat * sin_lat
