@@ -1,6 +1,7 @@
 """The package's own rules, checked on its files: the numba layer is rins.core alone,
 docs/architecture.md lists exactly the modules there are, tools and tests need no path
-hacks, and no module grows past ~500 lines without saying why."""
+hacks, no module grows past ~500 lines without saying why, and what a contracting kernel
+calls says its own fastmath."""
 import re
 
 import pytest
@@ -69,3 +70,51 @@ def test_simulate_dispatches_on_the_truth_protocol():
     src = (RINS / "simulation.py").read_text()
     body = src[src.index("def simulate("):]
     assert "hasattr(" not in body and "isinstance(" not in body
+
+
+def _kernels():
+    """{name: (file, decorator keywords, ast node)} of the @njit functions of rins."""
+    import ast
+    out = {}
+    for p in RINS.rglob("*.py"):
+        tree = ast.parse(p.read_text())
+        # module constants used as options (fastmath=_CONTRACT), by their text
+        consts = {t.id: ast.unparse(a.value) for a in tree.body if isinstance(a, ast.Assign)
+                  for t in a.targets if isinstance(t, ast.Name)}
+        for n in ast.walk(tree):
+            if isinstance(n, ast.FunctionDef):
+                for d in n.decorator_list:
+                    if isinstance(d, ast.Call) and getattr(d.func, "id", "") == "njit":
+                        kw = {k.arg: ast.unparse(k.value) for k in d.keywords}
+                        out[n.name] = (p.name, {k: consts.get(v, v) for k, v in kw.items()}, n)
+    return out
+
+
+def test_what_a_contracting_kernel_calls_says_its_own_fastmath():
+    # numba gives a kernel without an explicit fastmath the flags of the first kernel that
+    # compiles it as a callee: a kernel that a contracting kernel calls (directly or
+    # through inlined helpers) must say its own, or its bits depend on the compile order
+    import ast
+    kernels = _kernels()
+
+    def calls(node):
+        return {c.func.id for c in ast.walk(node)
+                if isinstance(c, ast.Call) and isinstance(c.func, ast.Name)}
+
+    def reached(name, seen):
+        out = set()
+        for c in calls(kernels[name][2]) - seen:
+            if c in kernels:
+                seen.add(c)
+                if kernels[c][1].get("inline") == "'always'":
+                    out |= reached(c, seen)
+                elif "fastmath" not in kernels[c][1]:
+                    out.add(f"{kernels[c][0]}:{c}")
+        return out
+
+    contracting = [k for k, (_, kw, _) in kernels.items() if "contract" in kw.get("fastmath", "")]
+    assert len(contracting) >= 5, contracting      # the mechanizations, batch, chebyshev
+    missing = {k: sorted(reached(k, set())) for k in contracting}
+    assert not any(missing.values()), {k: v for k, v in missing.items() if v}
+    assert {"radii", "gravity", "apply_errors"} <= {
+        c for k in contracting for c in calls(kernels[k][2]) if c in kernels}
