@@ -3,6 +3,7 @@
     .venv/bin/python -m tools.cold_start                       # the ship voyage, 60 s
     .venv/bin/python -m tools.cold_start scenarios/paper-3.1-rotating.yaml --set duration="60 s"
     .venv/bin/python -m tools.cold_start --no-helper     # all compiling in the run's process
+    .venv/bin/python -m tools.cold_start --baseline DIR  # against another checkout, alternating
 
 Runs ``rins run SCENARIO -o TMP.h5 -q --set ...`` in child processes, each cold run on a
 fresh, empty ``NUMBA_CACHE_DIR``: first as the plain command (``python -m rins.cli``),
@@ -12,8 +13,10 @@ events recorded (one per specialisation compiled, nested when a kernel compiles 
 while being typed), which prints per kernel: the number of specialisations, the seconds
 inside its own compile less those of the callees compiled meanwhile (self), and with them
 (total), and the timeline of the top-level compiles of the run and of its helper (the
-forked helper inherits the event listener), with the moment the helper is started. Target (issue 13): the ship scenario cold in <= 10 s on this 2-core machine, the
-warm start unchanged.
+forked helper inherits the event listener), with the moment the helper is started.
+``--baseline DIR`` instead alternates cold runs of another checkout and of this one. Target
+(issue 13): the ship scenario cold in <= 10 s on this 2-core machine, the warm start
+unchanged.
 """
 import argparse
 import json
@@ -110,10 +113,13 @@ def measure(scenario, sets, cache, helper=True):
         return wall, out
 
 
-def plain(scenario, sets, cache, helper=True):
+def plain(scenario, sets, cache, helper=True, root=ROOT):
     """Wall seconds of ``python -m rins.cli run SCENARIO ...`` with NUMBA_CACHE_DIR=cache
-    (helper=False: through this tool's child, without the helper, uninstrumented)."""
+    (helper=False: through this tool's child, without the helper, uninstrumented); root:
+    the checkout whose rins runs (another one first on PYTHONPATH, before the installed)."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache))
+    if root != ROOT:
+        env["PYTHONPATH"] = str(root)
     with tempfile.TemporaryDirectory() as tmp:
         if helper:
             cmd = [sys.executable, "-m", "rins.cli", "run", scenario, "-o",
@@ -125,8 +131,23 @@ def plain(scenario, sets, cache, helper=True):
         for s in sets:
             cmd += ["--set", s]
         t0 = time.perf_counter()
-        subprocess.run(cmd, check=True, cwd=ROOT, env=env, stdout=subprocess.DEVNULL)
+        subprocess.run(cmd, check=True, cwd=root, env=env, stdout=subprocess.DEVNULL)
         return time.perf_counter() - t0
+
+
+def against(baseline, scenario, sets, repeat):
+    """Cold starts of another checkout (baseline) and of this one, alternating, each on an
+    empty cache: like with like on a machine whose speed drifts from hour to hour."""
+    base, this = [], []
+    for _ in range(repeat):
+        for root, out in ((Path(baseline).resolve(), base), (ROOT, this)):
+            with tempfile.TemporaryDirectory(prefix="rins-numba-cache-") as cache:
+                out.append(plain(scenario, sets, cache, True, root))
+    med = [sorted(v)[len(v) // 2] for v in (base, this)]
+    print(f"rins run {scenario} cold, alternating, load average {os.getloadavg()[0]:.1f}")
+    print(f"   {baseline}: {' '.join(f'{c:.2f}' for c in base)} s (median {med[0]:.2f})")
+    print(f"   this checkout: {' '.join(f'{c:.2f}' for c in this)} s (median {med[1]:.2f})")
+    print(f"   ratio of the medians: {med[1] / med[0]:.3f}")
 
 
 def main(argv=None):
@@ -137,12 +158,18 @@ def main(argv=None):
     p.add_argument("--top", type=int, default=25, help="kernels listed (by self seconds)")
     p.add_argument("--repeat", type=int, default=3, help="plain cold runs (each on an "
                                                            "empty cache)")
+    p.add_argument("--baseline", metavar="DIR",
+                   help="another checkout (git worktree add DIR COMMIT): its cold starts "
+                        "and this one's, alternating, --repeat of each")
     p.add_argument("--no-helper", action="store_true",
                    help="without rins.warmup's helper process: the whole compile in the run")
     a = p.parse_args(argv)
     sets = DEFAULT[1] if a.sets is None and a.scenario == DEFAULT[0] else (a.sets or [])
     if a.child:
         _child(a.scenario, sets, a.child, helper=not a.no_helper)
+        return
+    if a.baseline:
+        against(a.baseline, a.scenario, sets, a.repeat)
         return
     helper = not a.no_helper
     cold = []
