@@ -12,6 +12,13 @@ The constant layout tables they read (column indices such as ``SEG_*``, ``PR_*``
 comments: the spelled-out Earth terms of the strapdown kernels, the inline tuple helpers,
 the fused static path (``fused``), the channel-major cell kernel of ``chebyshev``.
 
+The fastmath rule: a kernel that a contracting kernel (``fastmath={"contract"}``) calls,
+directly or through inlined helpers, says its own ``fastmath`` (``False`` where it should
+not fuse). numba gives a kernel without it the fastmath of the first kernel that compiles
+it as a callee (``inherit_if_not_set`` in ``numba/core/cpu.py``), and caches that copy for
+every later caller, so its bits would depend on the order of compiling (docs/architecture.md,
+the cold start; checked by tests/test_architecture.py).
+
 Modules: ``earth`` (radii, gravity), ``rotations`` (quaternion helpers), ``smootherstep``,
 ``vehicle`` (trajectory kinematics, position integration), ``body_rates`` (omega_ib^b,
 f^b of a moving vehicle), ``gimbal`` (turntable angles and the IMU point rates),

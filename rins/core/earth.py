@@ -19,11 +19,7 @@ def radii_w(earth, sin_lat):
     return r_m, r_n, w
 
 
-# fastmath=False given, not left out: numba gives a kernel without it the fastmath of
-# the first kernel that compiles it as a callee (numba.core.cpu: inherit_if_not_set),
-# so a contracting caller compiled first (the mechanization, the batch) would leave a
-# contracted copy in the cache for every later caller, and the bits would depend on
-# the order of compiling
+# fastmath given, not left out: see the fastmath rule in rins/core/__init__.py
 @njit(cache=True, fastmath=False)
 def radii(earth, sin_lat):
     """Meridian and prime-vertical radii of curvature (R_M, R_N) [m] at sin(latitude)."""

@@ -36,11 +36,7 @@ RNG_WHITE, RNG_RW, RNG_GM = 0, 6, 12
 RNG_ROWS = RNG_GM + 6 * GM_MAX
 
 
-# fastmath=False given, not left out: numba gives a kernel without it the fastmath of
-# the first kernel that compiles it as a callee (numba.core.cpu: inherit_if_not_set),
-# so a contracting caller compiled first (the mechanization, the batch) would leave a
-# contracted copy in the cache for every later caller, and the bits would depend on
-# the order of compiling
+# fastmath given, not left out: see the fastmath rule in rins/core/__init__.py
 @njit(cache=True, nogil=True, fastmath=False)
 def apply_errors(dtheta, dv, dt, K_g, eps, K_a, nabla, out_dtheta, out_dv):
     """out = K @ in + bias * dt, per sample, for gyros (K_g, eps) and accelerometers (K_a, nabla).

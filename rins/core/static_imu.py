@@ -30,11 +30,7 @@ from numba import njit
 RESYNC = 256   # samples between exact evaluations of the phase
 
 
-# fastmath=False given, not left out: numba gives a kernel without it the fastmath of
-# the first kernel that compiles it as a callee (numba.core.cpu: inherit_if_not_set),
-# so a contracting caller compiled first (the mechanization, the batch) would leave a
-# contracted copy in the cache for every later caller, and the bits would depend on
-# the order of compiling
+# fastmath given, not left out: see the fastmath rule in rins/core/__init__.py
 @njit(cache=True, error_model="numpy", fastmath=False)
 def static_rotating_increments(k_first, dt, alpha0, omega_c, w_b, f_b, dtheta, dv):
     """Fill ``dtheta``, ``dv`` (n, 3) with the exact increments of samples k_first..k_first+n-1.
