@@ -19,7 +19,8 @@ the constant layout tables they read, on SI floats and float64 arrays in radians
 allocating nothing per step, state in arrays so that runs stream in chunks. Everything
 else is the Python layer: configuration and validation (``rins.config``), the objects
 that build the kernels' tables (``rins.truth``, ``rins.numerics``, ``rins.sensors``),
-files, reports and the command line.
+files and reports. On top, the command line: ``rins.cli`` dispatches to one module a
+command in ``rins.commands``, which the library never imports.
 
 Conventions (docs/conventions.md is the one full statement):
 

@@ -1,7 +1,8 @@
-"""``rins mechanize``: navigate a recorded stream of IMU increments (or rates) with rins's
+"""Navigate a recorded stream of IMU increments (or rates) with rins's
 mechanization, from a given initial state, and compare it with the record's reference.
 
-``mechanize_record(path, ...)`` is the function behind the command. Its initial state
+``mechanize_record(path, ...)`` is the function behind ``rins mechanize``
+(``rins.commands.mechanize``). Its initial state
 and the sample-0 convention (``rins.nav.state``):
 
 * sample 0 of the record (the first row; for a rins dataset ``/imu`` row 0, which covers
@@ -315,63 +316,3 @@ def mechanize_record(path, *, scenario=None, overrides=(), init=None, layout=Non
     sc, run, has_ref = prepare_record(path, scenario=scenario, overrides=overrides,
                                       init=init, layout=layout)
     return run(sink=sink, progress=progress), has_ref
-
-
-def _output(out, record, force):
-    """The output path, or ValueError (one line) when it cannot be written."""
-    if not out or not out.strip():
-        raise ValueError("-o/--output: got '', expected an HDF5 file path")
-    p = Path(out)
-    if out.endswith(("/", "\\")) or p.is_dir():
-        raise ValueError(f"output '{out}' is a folder; expected an HDF5 file path")
-    if p.exists() and Path(record).exists() and p.resolve() == Path(record).resolve():
-        raise ValueError(f"output '{out}' is the record itself; choose another -o")
-    if not p.parent.is_dir():
-        raise ValueError(f"output '{out}': the folder '{p.parent}' does not exist")
-    if p.exists() and not force:
-        raise ValueError(f"output '{out}' exists; pass --force to overwrite it")
-    return p
-
-
-def cmd_mechanize(args):
-    """``rins mechanize RECORD -o OUT.h5``: exit 0, 2 (bad input, one line), 1 (write)."""
-    import sys
-    from .report import format_summary
-    try:
-        out = _output(args.output, args.record, args.force)
-    except ValueError as e:
-        print(f"rins: error: {e}", file=sys.stderr)
-        return 2
-    init = parse_init(args.init)
-    guard = args.guard
-    result, has_ref = _run_to_file(args, out, init, guard)
-    if not args.quiet:
-        if has_ref:
-            print(format_summary(result))
-        else:
-            print("no reference in the record: /truth and /error hold NaN")
-        print(f"wrote {out}")
-    return 0
-
-
-def _run_to_file(args, out, init, guard):
-    """Navigate, streaming the output rows into the dataset, written atomically."""
-    from .dataset import DatasetWriter
-    sc, run, has_ref = prepare_record(args.record, scenario=args.scenario,
-                                      overrides=args.overrides, init=init, layout=args.layout)
-    writer = DatasetWriter(out, sc, force=args.force)
-    writer.before_commit = guard.raise_if_received
-    try:
-        with guard.protected():
-            writer.__enter__()
-        result = run(sink=guard.wrap(writer.sink), progress=not args.quiet)
-        with guard.protected():
-            writer.finish()
-        guard.check()
-    except BaseException as exc:
-        with guard.protected():
-            writer.__exit__(type(exc), exc, exc.__traceback__)
-        raise
-    with guard.protected(final=True):
-        writer.__exit__(None, None, None)
-    return result, has_ref

@@ -38,20 +38,26 @@ SMALL_ERROR_ATTITUDE_RAD = 5.0 * DEG_RAD
 SMALL_ERROR_POSITION_M = 1.0e6
 
 
-def check_result(result):
-    """Raise ``NonFiniteResult`` at the first non-finite value of the navigation solution or
-    its errors (naming the time and the quantity); return a one-line warning when the
-    errors leave the small-error regime, else None."""
+def check_finite(t, groups, what="the run"):
+    """Raise ``NonFiniteResult`` at the first non-finite value of ``groups`` ({group: {name:
+    array whose first axis is time t [s]}}), naming the time, the group and the quantity;
+    ``what`` names the producer in the message ('the run', 'the filter')."""
     from .exceptions import NonFiniteResult
-    t = result.t
-    for group, series in (("nav", result.nav), ("error", result.error)):
+    for group, series in groups.items():
         for name, values in series.items():
             bad = ~np.isfinite(values)
             if bad.any():
                 row = int(np.argmax(bad.reshape(bad.shape[0], -1).any(axis=1)))
-                raise NonFiniteResult(f"the run produced a non-finite /{group}/{name} at "
+                raise NonFiniteResult(f"{what} produced a non-finite /{group}/{name} at "
                                       f"t = {t[row]:.6g} s; nothing written (the inputs are "
                                       "outside what the mechanization can resolve)")
+
+
+def check_result(result):
+    """Raise ``NonFiniteResult`` at the first non-finite value of the navigation solution or
+    its errors (naming the time and the quantity); return a one-line warning when the
+    errors leave the small-error regime, else None."""
+    check_finite(result.t, {"nav": result.nav, "error": result.error})
     e = result.error
     att = float(np.max(np.abs(e["phi"]))) if e["phi"].size else 0.0
     pos = float(np.max(e["horizontal"])) if e["horizontal"].size else 0.0

@@ -14,7 +14,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import earth as _earth
-from . import warmup
 from .aiding import streams as aiding_streams
 from .core.fused import FUSED_BLOCK, fused_chunk
 from .core.strapdown import STATE_SIZE, VERTICAL_MODES, mechanize
@@ -128,10 +127,6 @@ def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, rea
     """
     timing = {}
     t_start = time.perf_counter()
-    # a cold numba cache: the kernels the run needs last compile meanwhile in a helper
-    # process (rins.warmup; a warm cache starts nothing); not for a run of one thread,
-    # whose caller has the other cores busy (the workers of a sweep)
-    helper = warmup.start(sc) if threads > 1 else None
     dt = sc.dt
     n_steps, every = sc.n_steps, sc.output_every
     truth, earth = build_truth(sc)
@@ -205,7 +200,6 @@ def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, rea
         k += c
         bar.update(c)
     bar.close()
-    warmup.stop(helper)
 
     post.finish()
     # the full-rate loop's own time, without the output blocks done within it

@@ -499,7 +499,7 @@ def section_checks():
     60 h paper run (best of 3 each)."""
     from rins.config import load_scenario
     from rins.report import check_result
-    from rins.resources import estimate
+    from rins.commands.resources import estimate
     from rins.simulation import simulate
     path = ROOT / "scenarios/paper-3.1-rotating.yaml"
     sc = load_scenario(path)

@@ -34,9 +34,9 @@ DEFAULT = ("scenarios/ship-dual-axis.yaml", ["duration=60 s"])
 
 def _child(scenario, sets, report, helper=True):
     """Run ``rins run`` in this process with a compile-event listener; write the report.
-    helper=False: without rins.warmup's helper (the whole compile work in one process)."""
+    helper=False: without rins.commands.warmup's helper (the whole compile in one process)."""
     t0 = time.perf_counter()
-    from rins import warmup
+    from rins.commands import warmup
     if not helper:
         warmup.start = lambda sc: None
     from numba.core import event as ev
@@ -125,8 +125,10 @@ def plain(scenario, sets, cache, helper=True, root=ROOT):
             cmd = [sys.executable, "-m", "rins.cli", "run", scenario, "-o",
                    str(Path(tmp) / "out.h5"), "-q"]
         else:
-            cmd = [sys.executable, "-c", "import sys; from rins import warmup, cli; "
-                   "warmup.start = lambda sc: None; sys.exit(cli.console(sys.argv[1:]))",
+            # the helper's module where this checkout or the baseline keeps it
+            cmd = [sys.executable, "-c", "import sys\ntry:\n from rins.commands import warmup\n"
+                   "except ImportError:\n from rins import warmup\nfrom rins import cli\n"
+                   "warmup.start = lambda sc: None\nsys.exit(cli.console(sys.argv[1:]))",
                    "run", scenario, "-o", str(Path(tmp) / "out.h5"), "-q"]
         for s in sets:
             cmd += ["--set", s]
@@ -162,7 +164,8 @@ def main(argv=None):
                    help="another checkout (git worktree add DIR COMMIT): its cold starts "
                         "and this one's, alternating, --repeat of each")
     p.add_argument("--no-helper", action="store_true",
-                   help="without rins.warmup's helper process: the whole compile in the run")
+                   help="without rins.commands.warmup's helper process: the whole compile "
+                        "in the run")
     a = p.parse_args(argv)
     sets = DEFAULT[1] if a.sets is None and a.scenario == DEFAULT[0] else (a.sets or [])
     if a.child:

@@ -10,8 +10,9 @@ measurement within 5 % of the published value), defined here on its own.
 """
 import numpy as np
 
-from rins.nav.coning import FAMILIES, measured_coning_drift, measured_sculling_error
+from rins.nav.coning import FAMILIES
 from rins.theory import coning as C
+from rins.theory.coning import measured_coning_drift, measured_sculling_error
 
 H = 0.01                     # IMU sample interval [s]
 P = 24                       # samples per coning/sculling period: Omega h = 2 pi / 24

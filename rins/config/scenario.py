@@ -283,7 +283,8 @@ def _build(raw, source):
         seg["type"] == "static" for seg in trajectory.segments))
     aiding = read_aiding(r, imu_rate, duration, standstill)
     baro_tau = read_baro_channel(r, vertical, aiding)
-    sweep = read_sweep(r, raw or {}, lambda run_raw: _build(run_raw, source))
+    sweep = read_sweep(r, raw or {},
+                       lambda base, overrides: _build(apply_overrides(base, overrides), source))
 
     # whole numbers of samples and of output intervals: the runner steps in integers
     samples = duration * imu_rate

@@ -13,7 +13,7 @@ block, so that a key that does not exist or a value of the wrong unit fails at l
 with the usual one line, naming ``sweep.grid.<KEY>`` and the value.
 
 ``Scenario.text`` keeps the sweep block (a SWEEP.h5 describes itself); the scenario of
-one run (``run_scenario``) has none. Seeds: run ``k`` of every grid point gets
+one run (``rins.sweep.points.run_scenario``) has none. Seeds: run ``k`` of every grid point gets
 ``run_seed(scenario.seed, k)``, from ``numpy.random.SeedSequence(seed, spawn_key=(k,))``:
 it depends on nothing but the base seed and k (not on the worker count or the order),
 and the grid points share their k-th noise draws (common random numbers: differences
@@ -25,7 +25,6 @@ import re
 from dataclasses import dataclass
 
 import numpy as np
-import yaml
 
 from ..exceptions import ScenarioError
 from .schema import SCHEMA, _convert
@@ -92,8 +91,9 @@ def _leaf(key):
 def read_sweep(r, raw, build):
     """The ``Sweep`` of the scenario being read (None without a sweep block), recorded in
     ``r.effective`` (so in Scenario.text) as written. ``r``: the scenario reader;
-    ``raw``: the user's mapping after overrides; ``build(raw_without_sweep)``: builds a
-    Scenario (the check of each grid value)."""
+    ``raw``: the user's mapping after overrides; ``build(raw_without_sweep, overrides)``:
+    builds a Scenario from that mapping with ``key=value`` overrides applied (the check
+    of each grid value)."""
     if not r.has("sweep"):
         return None
     block = raw.get("sweep") or {}
@@ -139,10 +139,9 @@ def read_sweep(r, raw, build):
 def _check_value(key, value, base, build):
     """Build the scenario with ``key`` set to ``value``; its error, renamed to the grid's
     key, if it is not valid."""
-    from .scenario import apply_overrides
     where = f"sweep.grid.{key}"
     try:
-        build(apply_overrides(base, [_override(key, value)]))
+        build(base, [_override(key, value)])
     except ScenarioError as exc:
         if exc.key == key or exc.key is None:
             # the override's own wording names the override; here it is a grid value
@@ -164,17 +163,6 @@ def _si(leaf, value, key):
         return value
 
 
-def point_scenario(sc, p):
-    """The scenario of grid point p of sweep scenario ``sc``: its effective text without
-    the sweep block, with the point's values (its seed is the base seed)."""
-    from .scenario import parse_scenario
-    raw = yaml.safe_load(sc.text) or {}
-    raw.pop("sweep", None)
-    text = yaml.safe_dump(raw, sort_keys=False, default_flow_style=None, allow_unicode=True,
-                          width=100)
-    return parse_scenario(text, sc.sweep.overrides(p), source=sc.source)
-
-
 def with_seed(sc, seed):
     """``sc`` with another seed (0 <= seed < 2**63), without parsing it again: the seed is
     a leaf no other check depends on; its effective text says the new seed."""
@@ -185,11 +173,4 @@ def with_seed(sc, seed):
     return dataclasses.replace(sc, seed=seed, text=text)
 
 
-def run_scenario(sc, p, k):
-    """The scenario of run k at grid point p of sweep scenario ``sc``: the point's scenario
-    with the run's seed ``run_seed(sc.seed, k)``."""
-    return with_seed(point_scenario(sc, p), run_seed(sc.seed, k))
-
-
-__all__ = ["Sweep", "point_scenario", "read_sweep", "run_scenario", "run_seed",
-           "with_seed"]
+__all__ = ["Sweep", "read_sweep", "run_seed", "with_seed"]

@@ -13,7 +13,7 @@ Families (``rins.nav.coning``):
   v_E, v_N within a few ulp, ~3e-18 m/s, from a differently contracted multiply-add).
 * ``family = 1`` Ignagni N-sample, N = ``nsub`` = 1 .. 4:
   phi = sum theta_i + sum_{i<j} k_ij theta_i x theta_j and
-  dv_scul = sum_{i<j} k_ij (theta_i x v_j + v_i x theta_j) (k = ``rins.nav.coning.KTAB``);
+  dv_scul = sum_{i<j} k_ij (theta_i x v_j + v_i x theta_j) (k = ``KTAB``);
   nsub = 1 is the uncorrected single-sample algorithm.
 
 Velocity, with theta, v the sums over the update::
@@ -47,15 +47,40 @@ out_every, exactly as ``mechanize``). The one exception to ``k_first - 1``:
 so results do not depend on how a run is cut into chunks.
 """
 import math
+from fractions import Fraction as F
 
+import numpy as np
 from numba import njit
 
-from ..nav.coning import KTAB
 from .earth import gravity, radii
 from .strapdown import attitude_update, position_update, velocity_update, write_row
 
 
 HIST_SIZE = 12
+MAX_NSUB = 4
+
+# k_ij with 0-based sample indices inside the update, i < j
+CONING_COEFFS = {
+    1: {},
+    2: {(0, 1): F(2, 3)},
+    # (9/20) th1 x th3 + (27/40) th2 x (th3 - th1)
+    3: {(0, 1): F(27, 40), (1, 2): F(27, 40), (0, 2): F(9, 20)},
+    # equal split of K1 = 214/105, K2 = 92/105, K3 = 54/105 over the pairs of
+    # each separation (classic coning fixes only the sums; see docs/coning.md)
+    4: {(0, 1): F(214, 315), (1, 2): F(214, 315), (2, 3): F(214, 315),
+        (0, 2): F(46, 105), (1, 3): F(46, 105), (0, 3): F(54, 105)},
+}
+
+
+def _ktab():
+    t = np.zeros((MAX_NSUB + 1, MAX_NSUB, MAX_NSUB))
+    for n in range(1, MAX_NSUB + 1):
+        for (i, j), v in CONING_COEFFS[n].items():
+            t[n, i, j] = float(v)
+    return t
+
+
+KTAB = _ktab()      # KTAB[nsub, i, j] = k_ij: the table the kernel reads (constant at compile)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})

@@ -4,11 +4,10 @@ aiding streams (``rins filter DATASET.h5 -o ESTIMATE.h5``, docs/filter.md).
 
 * ``kalman``: ``run_filter``, ``FilterOptions``, ``FilterResult``;
 * ``measurements``: z, H, R of each aiding sensor;
-* ``output``: the ESTIMATE.h5 layout (``/error``, ``/sigma``, ``/estimate``, ``/nees``);
-* ``command``: ``rins filter``.
+* ``output``: the ESTIMATE.h5 layout (``/error``, ``/sigma``, ``/estimate``, ``/nees``).
 
-The names load on first use (PEP 562), so that ``rins``'s command line, which builds the
-``filter`` options from ``command``, does not import scipy and filterpy to start.
+The command is ``rins.commands.filter``. The names load on first use (PEP 562), so that
+importing the package does not import scipy and filterpy.
 """
 __all__ = ["FilterOptions", "FilterResult", "run_filter", "write_estimate"]
 

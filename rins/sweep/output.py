@@ -101,7 +101,8 @@ def assemble(out, sc, journal, force=False, before_commit=None):
     scenario ``sc``; ``before_commit``: called just before the rename (a last signal
     check). Returns the path."""
     from .. import __version__
-    from ..config.sweep import point_scenario, run_seed
+    from ..config.sweep import run_seed
+    from .points import point_scenario
     from ..dataset import CONVENTIONS
     sw = sc.sweep
     out = Path(out)

@@ -98,7 +98,8 @@ def task(scenario, seed, run, series):
 def jobs(sc, runs):
     """(point scenario, seed, run) of each run number in ``runs`` of sweep scenario ``sc``,
     each grid point parsed once."""
-    from ..config.sweep import point_scenario, run_seed
+    from ..config.sweep import run_seed
+    from .points import point_scenario
     from ..exceptions import ScenarioError
     points = {}
     for run in runs:

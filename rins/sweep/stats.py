@@ -14,9 +14,12 @@ the 1-sigma of dV_E, dV_N, dL, phi_E, phi_N, phi_U and dlambda. It applies to a 
 vehicle on a none/continuous table about z with an ideal mechanism; elsewhere its
 columns are NaN and ``linear_reason`` says why. The random terms it leaves out (bias
 random walk, quantization, encoder noise) are listed in ``not_modelled`` when the
-scenario has them.
+scenario has them. ``format_summary`` prints the statistics of a read SWEEP.h5 as the
+table of ``rins sweep --summary``.
 """
 import numpy as np
+
+from ..constants import ARCSEC_RAD
 
 STATS = ("mean", "std", "p5", "p50", "p95")
 PERCENTILES = {"p5": 5.0, "p50": 50.0, "p95": 95.0}
@@ -107,3 +110,59 @@ def linear_final(point_scenarios):
             out[name].append(np.full(width, np.nan) if sig is None and width > 1 else
                              np.nan if sig is None else sig[series][-1])
     return {k: np.array(v, dtype=float) for k, v in out.items()}, reasons
+
+
+#: rows of the printed summary: (label, unit, summary column, component, factor SI -> unit)
+QUANTITIES = (("latitude error", "arcsec", "final_dlat", None, 1 / ARCSEC_RAD),
+              ("longitude error", "arcsec", "final_dlon", None, 1 / ARCSEC_RAD),
+              ("phi_E", "arcsec", "final_phi", 0, 1 / ARCSEC_RAD),
+              ("phi_N", "arcsec", "final_phi", 1, 1 / ARCSEC_RAD),
+              ("phi_U", "arcsec", "final_phi", 2, 1 / ARCSEC_RAD),
+              ("dV_E", "m/s", "final_dv", 0, 1.0),
+              ("dV_N", "m/s", "final_dv", 1, 1.0),
+              ("horizontal error", "m", "final_horizontal", None, 1.0),
+              ("peak horizontal", "m", "peak_horizontal", None, 1.0))
+
+
+def format_summary(data):
+    """The statistics table of a read SWEEP.h5 (``rins.sweep.output.read``) as text: per
+    grid point its swept values and, per quantity at the end of the runs, mean, std,
+    p5, p50, p95 over the runs and the linear covariance's 1-sigma."""
+    a, st, lin = data["attrs"], data["stats"], data["linear"]
+    keys = a["keys"]
+    lines = [f"sweep {a['name']}: {a['runs']} runs = {a['points']} grid point(s) x "
+             f"{a['runs_per_point']} run(s); statistics at the end of the runs over the "
+             "successful runs of each point; 'linear': 1-sigma of the linear covariance"]
+    if lin["not_modelled"]:
+        lines.append("linear covariance leaves out: " + ", ".join(lin["not_modelled"]))
+    head = f"{'quantity':<18}{'unit':>7}{'mean':>12}{'std':>12}{'p5':>12}{'p50':>12}" \
+           f"{'p95':>12}{'linear':>12}{'std/lin':>9}"
+    status = data["summary"]["status"]
+    for p in range(int(a["points"])):
+        idx = _point_indices(data, p)
+        where = ", ".join(f"{k} = {data['written'][k][i]}" for k, i in zip(keys, idx))
+        lines.append("")
+        lines.append(f"point {p}{': ' + where if where else ''} ({int(st['n'][p])} of "
+                     f"{a['runs_per_point']} runs succeeded)")
+        if lin["reason"][p]:
+            lines.append(f"  no linear covariance: {lin['reason'][p]}")
+        lines.append("  " + head)
+        for label, unit, col, comp, factor in QUANTITIES:
+            vals = [st[col][s][p] if comp is None else st[col][s][p][comp]
+                    for s in ("mean", "std", "p5", "p50", "p95")]
+            sig = lin.get(col)
+            sig = None if sig is None else (sig[p] if comp is None else sig[p][comp])
+            cells = "".join(f"{v * factor:>12.4g}" for v in vals)
+            if sig is not None and sig == sig:
+                cells += f"{sig * factor:>12.4g}{vals[1] / sig if sig else float('nan'):>9.3f}"
+            lines.append(f"  {label:<18}{unit:>7}{cells}")
+    failed = [(int(r), s) for r, s in zip(data["summary"]["run"], status) if s]
+    if failed:
+        lines.append("")
+        lines.append(f"{len(failed)} run(s) failed; first: run {failed[0][0]}: {failed[0][1]}")
+    return "\n".join(lines)
+
+
+def _point_indices(data, p):
+    sizes = [len(data["written"][k]) for k in data["attrs"]["keys"]]
+    return tuple(int(i) for i in np.unravel_index(p, sizes)) if sizes else ()

@@ -33,7 +33,8 @@ C = 60): :func:`coning_drift_asymptotic`; all orders: :func:`coning_drift_exact`
 Sculling (angle A sin(Omega t) about x [rad], in-phase specific force B sin(Omega t)
 along y [m/s^2]): rectified velocity error [m/s^2] along z, the dual of coning,
 -A B (Omega T)^(2N) / C_N (:func:`sculling_error_asymptotic`, exact:
-:func:`sculling_error_exact`).  Plain numpy/mpmath, no numba; derivations in
+:func:`sculling_error_exact`).  Plain numpy/mpmath (the kernel only inside ``measured_coning_drift`` and
+``measured_sculling_error``, what the N-sample kernel does); derivations in
 ``docs/coning.md``.
 """
 import numpy as np
@@ -252,3 +253,50 @@ def sculling_error_asymptotic(A, B, Omega, h, nsub, family="ignagni"):
     n = 1 if family == "previous" else nsub
     p = 4 if family == "previous" else 2 * nsub
     return -A * B * (Omega * n * h) ** p / ASYMPTOTIC_C[(family, n)]
+
+
+def measured_coning_drift(a, Omega, h, per_period, n_periods, nsub, family):
+    """What the N-sample kernel does under classic coning (the functions above): the
+    attitude drift rate [rad/s] about the cone axis (reference x), fitted over
+    ``n_periods`` updates of ``per_period`` samples of h [s] each (one output per
+    period), and the attitude error series (n_periods, 3) [rad]. a [rad] the half-cone
+    angle, Omega [rad/s] the coning rate, nsub and family (code of ``FAMILIES``) the
+    algorithm. The theory module predicts the same drift from the coefficients alone."""
+    from ..core.strapdown_nsample import mechanize_nsample
+    from ..earth import spherical
+    from ..nav.state import new_hist
+    from ..rotations import quat_conj, quat_multiply, rotvec_from_quat
+    n = per_period * n_periods
+    th = coning_increments(a, Omega, h, 0, n + 1)     # row 0: sample 0, (-h, 0]
+    dv = np.zeros_like(th)
+    state = np.zeros(10)
+    state[0:4] = coning_quat(a, Omega, 0.0)
+    hist = new_hist(state, th[0], dv[0])
+    out = np.empty((n_periods, 10))
+    # Earth rate off; v stays 0, so no transport rate: pure attitude propagation
+    r = mechanize_nsample(th[1:], dv[1:], h, spherical(omega_ie=0.0), np.array([0.5, 0.0, 0.0]),
+                          1, state, hist, 1, per_period, out, nsub, family, 0)
+    t = np.arange(1, r + 1) * (per_period * h)
+    err = rotvec_from_quat(quat_multiply(out[:r, :4], quat_conj(coning_quat(a, Omega, t))))
+    return np.polyfit(t, err[:, 0], 1)[0], err
+
+
+def measured_sculling_error(A, B, Omega, h, per_period, n_periods, nsub, family):
+    """What the N-sample kernel does under classic sculling (the functions above): the
+    rectified velocity error rate [m/s^2] along Up (rotation about East of amplitude A
+    [rad], North force of amplitude B [m/s^2], both at Omega [rad/s]), over whole periods."""
+    from ..core.strapdown_nsample import mechanize_nsample
+    from ..earth import spherical
+    from ..nav.state import new_hist
+    n = per_period * n_periods
+    th, dv = sculling_increments(A, B, Omega, h, 0, n + 1)
+    state = np.zeros(10)
+    state[0] = 1.0
+    hist = new_hist(state, th[0], dv[0])
+    out = np.empty((n_periods, 10))
+    earth = spherical(radius=1e20, gravity=0.0, omega_ie=0.0)   # no gravity, no transport rate
+    r = mechanize_nsample(th[1:], dv[1:], h, earth, np.zeros(3), 0, state, hist, 1, per_period,
+                          out, nsub, family, 0)
+    t_end = r * per_period * h
+    # whole periods: the true Up velocity is exactly B J1(A) t
+    return (out[r - 1, 6] - sculling_rectified_truth(A, B) * t_end) / t_end

@@ -192,6 +192,26 @@ def test_command_refusals_are_one_line(static_runs, tmp_path, capsys):
         assert not (tmp_path / f"{name}.h5").exists()
 
 
+def test_a_non_finite_increment_is_refused_by_filter_and_mechanize(static_runs, tmp_path,
+                                                                   capsys):
+    # one NaN in /imu: before, `rins filter` wrote an estimate mostly NaN and `rins
+    # mechanize` a table of nan, both with exit 0
+    _, path, _ = static_runs["none"]
+    bad = tmp_path / "bad.h5"
+    bad.write_bytes(path.read_bytes())
+    with h5py.File(bad, "a") as f:
+        f["imu/dtheta"][100, 0] = np.nan
+    before = bad.read_bytes()
+    for command in ("filter", "mechanize"):
+        status = main([command, str(bad), "-o", str(tmp_path / f"{command}.h5"), "-q"])
+        err = capsys.readouterr().err.strip()
+        assert status == 2 and err.count("\n") == 0 and err.startswith("rins: error: "), err
+        assert "non-finite" in err, err
+        assert not (tmp_path / f"{command}.h5").exists()
+    assert bad.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.h5"]
+
+
 @pytest.mark.parametrize("delay", [1.0, 3.0])
 def test_a_signal_leaves_the_existing_estimate(static_runs, tmp_path, delay):
     import signal

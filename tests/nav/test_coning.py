@@ -40,15 +40,15 @@ def _omega():
 
 def measure_coning(a, nsub, family, n_periods=N_PERIODS):
     """Attitude drift rate [rad/s] about the cone axis and the error series, through
-    mechanize_nsample (``rins.nav.coning.measured_coning_drift``)."""
-    rate, err = coef.measured_coning_drift(a, _omega(), H, P, n_periods, nsub, family)
+    mechanize_nsample (``rins.theory.coning.measured_coning_drift``)."""
+    rate, err = C.measured_coning_drift(a, _omega(), H, P, n_periods, nsub, family)
     assert err.shape[0] == n_periods
     return rate, err
 
 
 def measure_sculling(A, B, nsub, family, n_periods=N_PERIODS):
     """Rectified velocity error rate [m/s^2] along Up (x = East rotation, y = North force)."""
-    return coef.measured_sculling_error(A, B, _omega(), H, P, n_periods, nsub, family)
+    return C.measured_sculling_error(A, B, _omega(), H, P, n_periods, nsub, family)
 
 
 # ------------------------------------------------------------ coefficients

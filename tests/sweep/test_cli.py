@@ -102,6 +102,26 @@ def test_a_failed_run_records_its_error_and_the_others_go_on(tmp_path, capsys, m
     assert f"{len(bad)} of 8 runs failed" in err
 
 
+def test_a_sweep_none_of_whose_runs_succeeds_exits_1(tmp_path, capsys, monkeypatch):
+    sc = write(tmp_path, "{runs: 3}")
+    from rins.sweep import runner
+
+    def broken(scenario, seed=None, series=False):
+        raise FloatingPointError("made up for the test")
+    monkeypatch.setattr(runner, "run_one", broken)
+    out = tmp_path / "f.h5"
+    assert main(["sweep", str(sc), "-o", str(out), "--workers", "1", "-q"]) == 1
+    assert "3 of 3 runs failed" in capsys.readouterr().err
+    with h5py.File(out, "r") as f:                   # the file still says why
+        assert all(s.decode() for s in f["summary/status"][()])
+
+
+def test_summary_of_a_scenario_is_refused_without_running_it(tmp_path, capsys):
+    sc = write(tmp_path, "{runs: 3}")
+    _refused(["sweep", str(sc), "--summary"], capsys, "not a SWEEP.h5")
+    assert sorted(p.name for p in tmp_path.iterdir()) == [sc.name]
+
+
 def test_a_grid_point_whose_values_do_not_go_together_fails_alone(tmp_path, capsys):
     # 5 Hz and 2 Hz are each valid beside the scenario's values, not together (2.5 IMU
     # samples per output interval)

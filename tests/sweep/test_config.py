@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 import rins
-from rins.config.sweep import run_scenario, run_seed
+from rins.config.sweep import run_seed
+from rins.sweep.points import run_scenario
 from rins.constants import DEG_RAD
 from rins.exceptions import ScenarioError
 from tests.sweep.helpers import scenario
@@ -75,7 +76,8 @@ def test_bad_sweep_blocks_are_one_line_naming_the_key_and_value(block, key, phra
 
 
 def test_a_run_scenario_is_the_point_parsed_with_its_seed():
-    from rins.config.sweep import point_scenario, with_seed
+    from rins.config.sweep import with_seed
+    from rins.sweep.points import point_scenario
     sc = rins.parse_scenario(scenario(GRID))
     run = run_scenario(sc, 5, 2)
     parsed = rins.parse_scenario(point_scenario(sc, 5).text, [f"seed={run_seed(11, 2)}"])

@@ -1,4 +1,4 @@
-"""rins.interrupts.SignalGuard where Python drops exceptions: a signal that lands in a
+"""rins.commands.interrupts.SignalGuard where Python drops exceptions: a signal that lands in a
 weakref callback none of its frame tests know (numba's type disposal did, in a cold
 start's compile) must still end the run, and print nothing."""
 import os
@@ -8,7 +8,7 @@ import weakref
 
 import pytest
 
-from rins.interrupts import Interrupted, SignalGuard
+from rins.commands.interrupts import Interrupted, SignalGuard
 
 
 def test_a_signal_in_an_unknown_weakref_callback_is_delivered_again(capsys):

@@ -18,8 +18,9 @@ which kernel it has begun and ended, the run waits for one the helper is compili
 (``_AwaitingCache``) and claims those it compiles, and the helper stops at a claimed one.
 
 ``start(sc)`` starts it only when it can help: a moving vehicle, two cores or more, and the
-mechanization not yet in the cache (a warm start starts nothing); ``simulate`` asks only
-when it runs more than one thread. On Linux the helper is forked (it starts compiling at
+mechanization not yet in the cache (a warm start starts nothing); ``rins run`` asks for it
+(``simulate`` itself starts nothing; a sweep's one-thread workers have the other cores
+busy). On Linux the helper is forked (it starts compiling at
 once; the run's objects frozen out of the garbage collector meanwhile, so that neither
 process copies the pages a collection would write), elsewhere a new interpreter given
 the scenario's text (without the pipes). ``stop`` ends it when the run has its kernels.
@@ -57,9 +58,9 @@ def start(sc):
     # not safe to use in a forked child (hence spawn as multiprocessing's default there),
     # Windows has no fork
     try:
-        proc = subprocess.Popen([sys.executable, "-m", "rins.warmup"], stdin=subprocess.PIPE,
-                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                start_new_session=True)
+        proc = subprocess.Popen([sys.executable, "-m", "rins.commands.warmup"],
+                                stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL, start_new_session=True)
         proc.stdin.write(sc.text.encode("utf-8"))
         proc.stdin.close()
     except OSError:                 # no helper: the run compiles everything itself
@@ -264,7 +265,7 @@ class _Child:
         end = time.monotonic() + timeout
         while self.poll() is None:
             if time.monotonic() > end:
-                raise subprocess.TimeoutExpired("rins.warmup", timeout)
+                raise subprocess.TimeoutExpired("rins.commands.warmup", timeout)
             time.sleep(0.01)
         return self.returncode
 
@@ -302,8 +303,8 @@ class _AwaitingCache:
 
 def _mechanization(sc):
     """The mechanization kernel ``simulate`` runs for ``sc`` (as its ``general`` flag)."""
-    from .core.strapdown import mechanize
-    from .core.strapdown_nsample import mechanize_nsample
+    from ..core.strapdown import mechanize
+    from ..core.strapdown_nsample import mechanize_nsample
     nav = sc.navigation
     return mechanize_nsample if nav.algorithm != "previous_sample" or nav.midpoint else mechanize
 
@@ -332,11 +333,11 @@ def generator_signatures(sc):
     (a logged trajectory has kernels of its own, which the run compiles)."""
     from numba import types as nt
 
-    from .core.body_rates import body_rates
-    from .core.chebyshev import (fit_pieces, grid_span, integrate_cells, node_times,
+    from ..core.body_rates import body_rates
+    from ..core.chebyshev import (fit_pieces, grid_span, integrate_cells, node_times,
                                  slow_samples, split_columns)
-    from .core.gimbal import table_rates
-    from .core.vehicle import _state_kernel
+    from ..core.gimbal import table_rates
+    from ..core.vehicle import _state_kernel
     f8, i8 = nt.float64, nt.int64
     F1, F2, F3 = nt.float64[::1], nt.float64[:, ::1], nt.float64[:, :, ::1]
     I1, I2, B1 = nt.int64[::1], nt.int64[:, ::1], nt.boolean[::1]
@@ -379,12 +380,12 @@ def warm(sc, n=1024, report=None):
             return True
     if not report("begin", 0):
         return
-    from . import earth as _earth
-    from .core.strapdown import STATE_SIZE, VERTICAL_MODES, mechanize
-    from .core.strapdown_nsample import mechanize_nsample
-    from .nav.coning import FAMILIES
-    from .nav.state import new_hist
-    from .sensors import SensorModel
+    from .. import earth as _earth
+    from ..core.strapdown import STATE_SIZE, VERTICAL_MODES, mechanize
+    from ..core.strapdown_nsample import mechanize_nsample
+    from ..nav.coning import FAMILIES
+    from ..nav.state import new_hist
+    from ..sensors import SensorModel
     earth = _earth.from_scenario(sc.earth)
     nav = sc.navigation
     th, dv = np.empty((n, 3)), np.empty((n, 3))
@@ -416,5 +417,5 @@ def warm(sc, n=1024, report=None):
 
 
 if __name__ == "__main__":
-    from .config import parse_scenario
-    warm(parse_scenario(sys.stdin.read(), source="<rins.warmup>"))
+    from ..config import parse_scenario
+    warm(parse_scenario(sys.stdin.read(), source="<rins.commands.warmup>"))

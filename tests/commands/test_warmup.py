@@ -1,5 +1,5 @@
-"""rins.warmup: the helper that compiles a moving run's vehicle-independent kernels on a cold
-cache. It starts only when it can help, compiles with the run's own argument types (so
+"""rins.commands.warmup: the helper that compiles a moving run's vehicle-independent
+kernels on a cold cache. It starts only when it can help, compiles with the run's own argument types (so
 the run finds its kernels in the cache), and leaves every result's bits as they were."""
 import gc
 import json
@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import rins
-from rins import warmup
+from rins.commands import warmup
 from tests.helpers import ROOT, SCENARIOS
 
 SHIP = SCENARIOS / "ship-dual-axis.yaml"
@@ -36,7 +36,7 @@ _RUN_AFTER_HELPER = """
 import json, sys
 import rins
 from numba.core import event
-from rins import warmup
+from rins.commands import warmup
 sc = rins.load_scenario(sys.argv[1], ["duration=10 s"])
 compiled = []
 
@@ -60,11 +60,11 @@ def test_after_the_helper_the_run_compiles_only_its_vehicle_integration(tmp_path
     # an empty cache; warm() in one process (the helper), then the run in another: the run
     # finds every kernel the helper compiled (the signatures are the run's own) and
     # compiles only what the helper leaves it, the vehicle's node integration
-    # (the helper as started where there is no fork: ``python -m rins.warmup``, the
+    # (the helper as started where there is no fork: ``python -m rins.commands.warmup``, the
     # scenario's text on its stdin)
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
     ship = rins.load_scenario(SHIP, ["duration=10 s"])
-    subprocess.run([sys.executable, "-m", "rins.warmup"], input=ship.text, env=env, cwd=ROOT,
+    subprocess.run([sys.executable, "-m", "rins.commands.warmup"], input=ship.text, env=env, cwd=ROOT,
                    capture_output=True, text=True, check=True)
     r = subprocess.run([sys.executable, "-c", _RUN_AFTER_HELPER, str(SHIP)], env=env,
                        cwd=ROOT, capture_output=True, text=True, check=True)
@@ -91,16 +91,19 @@ def test_a_cold_start_with_the_helper_gives_the_same_bits(tmp_path):
     assert np.array_equal(runs[0], runs[1])
 
 
-def test_a_run_of_one_thread_starts_no_helper(monkeypatch):
-    # the workers of a sweep run one thread each, one per core: a helper each would
-    # compete with the other workers for the cores
+def test_the_run_command_starts_the_helper_and_simulate_does_not(monkeypatch, tmp_path):
+    # the helper is a start-up aid of the command line: the library's pipeline (tests,
+    # sweeps, notebooks) carries none of it
     asked = []
     monkeypatch.setattr(warmup, "start", lambda sc: asked.append(sc) or None)
     ship = rins.load_scenario(SHIP, ["duration=2 s"])
+    rins.simulate(ship)
     rins.simulate(ship, threads=1, read_ahead=False)
     assert asked == []
-    rins.simulate(ship)
-    assert asked == [ship]
+    from rins.cli import main
+    assert main(["run", str(SHIP), "--set", "duration=2 s", "-o", str(tmp_path / "s.h5"),
+                 "-q"]) == 0
+    assert [sc.text for sc in asked] == [ship.text]
 
 
 def test_a_dropped_helper_is_ended_and_reaped():
@@ -235,7 +238,11 @@ class Compiled(event.Listener):
 
 
 event.register("numba:compile", Compiled())
-rins.simulate(rins.load_scenario(sys.argv[1], ["duration=60 s"]))
+from rins.commands import warmup      # as rins run starts it
+sc = rins.load_scenario(sys.argv[1], ["duration=60 s"])
+helper = warmup.start(sc)
+rins.simulate(sc)
+warmup.stop(helper)
 log.write(json.dumps([os.getpid(), "(end)"]) + "\\n")
 """
 

@@ -1,0 +1,27 @@
+"""``rins validate SCENARIO [--set KEY=VALUE ...] [--json]``: the nonlinear simulation
+against the linear theory, term by term (``rins.validate``).
+
+Exit 0 when every term is within its tolerance, 1 when one fails, 2 (one line) for bad
+input or a scenario the comparison does not cover.
+"""
+import json
+
+from . import base
+
+
+def add_arguments(p):
+    base.add_scenario_args(p, json=True)
+
+
+def main(args):
+    from .. import validate
+    sc = base.scenario(args)
+    try:
+        report = validate.validate(sc)
+    except ValueError as e:
+        return base.fail(str(e))
+    if args.json:
+        print(json.dumps(report, indent=1))
+    else:
+        print(validate.format_report(report))
+    return base.EXIT_FAIL if report["verdict"] == "fail" else base.EXIT_OK

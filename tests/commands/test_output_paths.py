@@ -1,0 +1,127 @@
+"""The output-path checks every command makes before any work (``rins.commands.base.
+output_path``): only a regular file is ever replaced, and only with ``--force``; never a
+device, a FIFO, a link, a folder or the command's own input. Each refusal is one line,
+exit 2, with the node and every input as they were and nothing left behind."""
+import hashlib
+import os
+import stat
+
+import pytest
+
+from rins.cli import main
+from tests.helpers import SCENARIOS
+
+ROTATING = SCENARIOS / "paper-3.1-rotating.yaml"
+
+
+def _scenario(folder, sweep=False):
+    p = folder / "s.yaml"
+    p.write_text(ROTATING.read_text() + ("\nsweep: {runs: 2}\n" if sweep else ""))
+    return p
+
+
+# command -> (its arguments before -o, given the folder) ; the inputs it must not touch
+COMMANDS = {
+    "run": lambda d: ["run", str(_scenario(d)), "--set", "duration=60 s", "-q"],
+    "sweep": lambda d: ["sweep", str(_scenario(d, sweep=True)), "--set", "duration=60 s",
+                        "--workers", "1", "-q"],
+    "allan": lambda d: ["allan", str(_scenario(d)), "--set", "duration=60 s"],
+    "filter": lambda d: ["filter", str(_input(d)), "-q"],
+    "mechanize": lambda d: ["mechanize", str(_input(d)), "-q"],
+    "plot": lambda d: ["plot", str(_input(d))],
+}
+SUFFIX = {"allan": ".png", "plot": ".png"}
+
+
+def _input(folder):
+    p = folder / "in.h5"
+    p.write_bytes(b"an input that is never read: the output is refused first" * 10)
+    return p
+
+
+def _digests(folder):
+    out = {}
+    for p in sorted(folder.rglob("*")):
+        st = os.lstat(p)
+        kind = stat.S_IFMT(st.st_mode)
+        out[p.name] = (kind, hashlib.sha256(p.read_bytes()).hexdigest()
+                       if stat.S_ISREG(st.st_mode) else os.readlink(p) if p.is_symlink() else "")
+    return out
+
+
+def _refused(args, capsys, *phrases):
+    status = main(args)
+    err = capsys.readouterr().err
+    assert status == 2, (status, err)
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("rins: error: "), err
+    for p in phrases:
+        assert p in lines[0], lines[0]
+
+
+def _node(folder, kind, suffix):
+    p = folder / f"node-{kind}{suffix}"
+    if kind == "fifo":
+        os.mkfifo(p)
+    elif kind == "device":
+        if os.geteuid() != 0:
+            pytest.skip("making a device node needs root")
+        os.mknod(p, 0o666 | stat.S_IFCHR, os.makedev(1, 3))     # as /dev/null
+    elif kind == "link":
+        (folder / "target").write_bytes(b"the link's target")
+        p.symlink_to(folder / "target")
+    return p
+
+
+@pytest.mark.parametrize("kind, phrase", [("device", "a character device"),
+                                          ("fifo", "a FIFO"), ("link", "a link")])
+@pytest.mark.parametrize("command", sorted(COMMANDS))
+def test_force_never_replaces_what_is_not_a_regular_file(command, kind, phrase, tmp_path,
+                                                         monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    args = COMMANDS[command](tmp_path)
+    node = _node(tmp_path, kind, SUFFIX.get(command, ".h5"))
+    before = _digests(tmp_path)
+    _refused(args + ["-o", str(node), "--force"], capsys, phrase, "not a regular file")
+    assert _digests(tmp_path) == before
+
+
+@pytest.mark.parametrize("command", sorted(COMMANDS))
+def test_the_input_is_never_the_output_and_nothing_is_left(command, tmp_path, monkeypatch,
+                                                           capsys):
+    monkeypatch.chdir(tmp_path)
+    args = COMMANDS[command](tmp_path)
+    own = args[1]
+    (tmp_path / "afile").write_text("x")
+    (tmp_path / "adir").mkdir()
+    keep = tmp_path / ("keep" + SUFFIX.get(command, ".h5"))
+    keep.write_bytes(b"precious results")
+    before = _digests(tmp_path)
+    if SUFFIX.get(command) is None or own.endswith(SUFFIX[command]):
+        _refused(args + ["-o", own, "--force"], capsys, "itself")
+    _refused(args + ["-o", str(keep)], capsys, "exists; pass --force")
+    _refused(args + ["-o", "adir", "--force"], capsys, "is a folder")
+    _refused(args + ["-o", "afile/x" + SUFFIX.get(command, ".h5")], capsys,
+             "is a file, not a folder")
+    _refused(args + ["-o", ""], capsys, "--output")
+    assert _digests(tmp_path) == before          # no temporary file, no new folder
+
+
+def test_a_dataset_named_like_its_report_is_not_replaced_by_it(tmp_path, monkeypatch, capsys):
+    # rins plot's default output is the dataset's name with .png: for d.png, itself
+    monkeypatch.chdir(tmp_path)
+    d = tmp_path / "d.png"
+    d.write_bytes(b"a dataset with an odd name")
+    _refused(["plot", str(d), "--force"], capsys, "itself")
+    _refused(["plot", str(d), "-o", str(d), "--force"], capsys, "itself")
+    assert d.read_bytes() == b"a dataset with an odd name"
+
+
+def test_allan_keeps_an_existing_figure_without_force(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    s = _scenario(tmp_path)
+    (tmp_path / "a.png").write_bytes(b"keep")
+    _refused(["allan", str(s), "--set", "duration=60 s", "-o", "a.png"], capsys, "--force")
+    assert (tmp_path / "a.png").read_bytes() == b"keep"
+    _refused(["allan", str(s), "--set", "duration=60 s", "-o", "a.txt"], capsys,
+             "expected a file ending in .png")
