@@ -29,6 +29,7 @@ The output is a ``rins.simulation.Result`` (``/truth`` the reference, ``/nav``, 
 in the layout of ``rins run``) written by ``rins.dataset.DatasetWriter``, atomically;
 without a reference /truth and /error hold NaN. Record layouts: ``rins.io.imu_record``.
 """
+import math
 import time
 from pathlib import Path
 
@@ -38,6 +39,7 @@ import yaml
 
 from . import earth as _earth
 from .config import parse_scenario
+from .config.scenario import MAX_LATITUDE
 from .config.units import parse_quantity
 from .core.strapdown import STATE_SIZE
 from .exceptions import ScenarioError
@@ -65,6 +67,11 @@ def parse_init(items):
         if k not in INIT_KINDS:
             raise ScenarioError("--init", item, f"a key of {', '.join(INIT_KINDS)}")
         out[k] = parse_quantity(v, INIT_KINDS[k], f"--init {k}")
+        if k == "lat" and not abs(out[k]) <= MAX_LATITUDE:
+            raise ScenarioError(f"--init {k}", v, "a latitude within +-89.99 deg (the "
+                                "navigation frame is undefined at the poles)")
+        if k == "pitch" and not abs(out[k]) < math.pi / 2:
+            raise ScenarioError(f"--init {k}", v, "a pitch within +-90 deg")
     return out
 
 

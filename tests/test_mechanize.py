@@ -164,9 +164,15 @@ def test_csv_record_without_reference_needs_init(tmp_path, run_cli):
     p.write_text("\n".join(rows) + "\n")
     r = run_cli("mechanize", p, "-o", tmp_path / "o.h5")
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "--init" in r.stderr
+    init = ["--init", "lon=108 deg", "--init", "h=0 m", "--init", "heading=0 deg",
+            "--init", "roll=0 deg"]
+    for bad, phrase in ((["--init", "lat=95 deg", "--init", "pitch=0 deg"], "--init lat"),
+                        (["--init", "lat=30 deg", "--init", "pitch=90 deg"], "--init pitch")):
+        r = run_cli("mechanize", p, "-o", tmp_path / "o.h5", *init, *bad)
+        assert r.returncode == 2 and r.stderr.count("\n") == 1 and phrase in r.stderr, r.stderr
+        assert not (tmp_path / "o.h5").exists()
     r = run_cli("mechanize", p, "-o", tmp_path / "o.h5", "--init", "lat=30 deg",
-                "--init", "lon=108 deg", "--init", "h=0 m", "--init", "heading=0 deg",
-                "--init", "pitch=0 deg", "--init", "roll=0 deg")
+                "--init", "pitch=0 deg", *init)
     assert r.returncode == 0, r.stderr
     with h5py.File(tmp_path / "o.h5") as f:
         assert f["nav/t"].shape == (3,) and np.isnan(f["error/dh"][()]).all()

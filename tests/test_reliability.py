@@ -100,6 +100,15 @@ def test_set_on_a_section_merges():
     assert sc.imu.accel.bias[0] == pytest.approx(5 * 9.80665e-6)
 
 
+def test_control_characters_in_the_name_are_refused(run_cli, tmp_path):
+    # the YAML escape "\0" gave a NUL, which no path and no HDF5 attribute can hold
+    for escape in ("\\0", "\\n", "\\t"):
+        scen = tmp_path / "n.yaml"
+        scen.write_text(f'name: "a{escape}b"\nduration: 10 s\n')
+        _one_line(run_cli("run", scen), 2, "scenario key 'name'", "control characters")
+    _no_leftovers(tmp_path, keep={"n.yaml"})
+
+
 def test_argparse_errors_are_one_line(run_cli):
     _one_line(run_cli("run"), 2, "rins: error:", "scenario")
     _one_line(run_cli("frobnicate"), 2, "invalid choice")

@@ -196,6 +196,10 @@ def _convert(leaf, value, key):
     if kind in ("name", "path"):
         if not isinstance(value, str) or not value.strip():
             raise ScenarioError(key, value, _expected(leaf))
+        if any(ord(c) < 32 or ord(c) == 127 for c in value):
+            # NUL (the YAML escape "\0") cannot be a path nor an HDF5 attribute
+            raise ScenarioError(key, value, _expected(leaf) + " without control "
+                                "characters (NUL, tab, newline)")
         return value
     if kind == "bool":
         if not isinstance(value, bool):

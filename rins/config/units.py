@@ -95,12 +95,19 @@ def preprocess(units):
     return _BARE_G.sub("g0", units)
 
 
+#: longest unit string read: a datasheet unit is a few characters, and pint's parser
+#: takes time that grows faster than the length
+MAX_UNIT_LENGTH = 100
+
+
 def _to_si_factor(units, reg):
-    """SI magnitude and root UnitsContainer of 1 ``units`` (a pint unit expression)."""
-    q = reg.parse_expression(preprocess(units))
-    if not isinstance(q, reg.Quantity):  # e.g. "2": a number where a unit should be
-        raise ValueError(f"{units!r} is not a unit")
-    root = q.to_root_units()
+    """SI magnitude and root UnitsContainer of 1 ``units``: a unit expression (products,
+    quotients, powers and square roots of units), never arithmetic on numbers, which
+    pint's ``parse_expression`` would evaluate ('-deg' negating, 'deg*0' zeroing a value)."""
+    if len(units) > MAX_UNIT_LENGTH:
+        raise ValueError(f"a unit of at most {MAX_UNIT_LENGTH} characters")
+    unit = reg.parse_units(preprocess(units))
+    root = reg.Quantity(1, unit).to_root_units()
     return float(root.magnitude), root._units
 
 

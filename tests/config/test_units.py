@@ -139,6 +139,18 @@ def test_unparseable(value):
     assert "an angular rate such as" in _error(value, "angular_rate")
 
 
+@pytest.mark.parametrize("value", ["1 -deg", "1 deg*0", "1 2*deg", "1 deg+deg", "1 (deg)*1e3"])
+def test_a_unit_is_never_arithmetic(value):
+    # pint's expression parser evaluates these: '-deg' negates, 'deg*0' zeroes a value
+    assert "cannot read" in _error(value, "angle")
+
+
+def test_a_unit_string_is_bounded_in_length():
+    # pint's parser takes time growing faster than the length (100 kB: over a minute)
+    assert "at most 100 characters" in _error("1 " + "deg*" * 25_000 + "deg", "angle")
+    assert parse_quantity("1 " + "(" * 20 + "deg" + ")" * 20, "angle", "k") == math.radians(1)
+
+
 def test_error_pickles():
     e = ScenarioError("a.b", "1 m", "an angle")
     assert str(pickle.loads(pickle.dumps(e))) == str(e)

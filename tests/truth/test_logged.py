@@ -211,6 +211,9 @@ def _rows(n=20, dt=0.1):
     (HEADER.replace("lat [deg]", "latitude [deg]"), _rows(), "column 2 is 'latitude"),
     (HEADER.replace(",roll [deg]", ""), [r[:6] for r in _rows()], "a column 'roll'"),
     (HEADER.replace("h [m]", "h [deg]"), _rows(), "a unit of length for column 'h'"),
+    # units are units, never arithmetic: these negated or zeroed the column
+    (HEADER.replace("heading [deg]", "heading [-deg]"), _rows(), "column 'heading'"),
+    (HEADER.replace("lat [deg]", "lat [deg*0]"), _rows(), "column 'lat'"),
     (HEADER + ",vE [m/s]", [r + [0] for r in _rows()], "all of vE, vN, vU or none"),
     (HEADER, _rows()[:4], "at least 6 rows"),
     (HEADER, _rows()[:5] + [[0.5, "nan", 108, 0, 10, 0, 0]] + _rows()[6:],
