@@ -60,8 +60,11 @@ def main(args):
     if args.workers is not None and args.scheduler is not None:
         return base.fail("--workers and --scheduler: give one (the scheduler's cluster has its "
                          "own workers)")
-    if args.workers is not None and args.workers < 1:
-        return base.fail(f"--workers: got {args.workers}, expected a number of processes >= 1")
+    cores = os.cpu_count() or 1
+    if args.workers is not None and not 1 <= args.workers <= cores:
+        # more processes than cores only add memory (each holds a run): for more, a cluster
+        return base.fail(f"--workers: got {args.workers}, expected a number of processes from "
+                         f"1 to {cores} (this machine's cores; more: --scheduler)")
     if args.summary:
         return base.fail(f"--summary: got '{args.scenario}', which is not a SWEEP.h5; the "
                          "summary is of a finished sweep (without --summary: run it)")
@@ -82,10 +85,6 @@ def main(args):
 def _sweep(args, sc, client):
     from ..exceptions import ScenarioError
     from ..sweep import journal as _journal
-    from ..sweep.output import assemble
-    from ..sweep.runner import WorkerLost, execute
-    from ..sweep.stats import format_summary
-    from .interrupts import Interrupted
     if sc.sweep is None:
         raise ScenarioError("sweep", "nothing", "a sweep block such as 'sweep: {runs: 20}' "
                                                 "(or --set 'sweep={runs: 20}')")
@@ -93,7 +92,6 @@ def _sweep(args, sc, client):
         base.default_name(sc, "results/{name}-sweep.h5")
     out, missing = base.output_path(args.output, default=default, force=args.force,
                                     inputs=[("scenario file", args.scenario)])
-    guard = args.guard
     n = sc.sweep.n_runs
     base.make_folders(missing)
     jr = _journal.Journal(out, sc.text, args.series, n)
@@ -101,10 +99,27 @@ def _sweep(args, sc, client):
         done = set(jr.open(discard=args.force))
     except _journal.JournalMismatch as e:
         return base.fail(str(e))
+    try:
+        return _run_journaled(args, sc, client, out, jr, done)
+    finally:
+        jr.close()
+
+
+def _run_journaled(args, sc, client, out, jr, done):
+    """Compute the runs not in ``done`` into journal ``jr``, then assemble ``out``."""
+    from ..sweep.output import assemble
+    from ..sweep.runner import WorkerLost, execute
+    from ..sweep.stats import format_summary
+    from .interrupts import Interrupted
+    guard = args.guard
+    n = sc.sweep.n_runs
     todo = [r for r in range(n) if r not in done]
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
     where = f"on {args.scheduler}" if client is not None else \
         f"{min(workers, max(len(todo), 1))} local process(es)"
+    if jr.recomputed:
+        print(f"rins: warning: {jr.recomputed} damaged run file(s) in '{jr.path}' removed; "
+              "those runs are computed again", file=sys.stderr)
     if not args.quiet:
         print(f"{len(done)} of {n} runs already done, {len(todo)} to compute ({where})",
               flush=True)

@@ -108,6 +108,13 @@ def read_sweep(r, raw, build):
         raise ScenarioError("sweep.runs", runs, "an integer >= 1 (the Monte Carlo runs, "
                                                 "seeds, per grid point)")
     base = {k: v for k, v in raw.items() if k != "sweep"}
+    # the count first: a grid of 10^6 points is refused before its values are checked
+    size = runs
+    for vals in grid.values():
+        size *= len(vals) if isinstance(vals, list) and vals else 1
+    if size > MAX_RUNS:
+        raise ScenarioError("sweep.grid", f"{len(grid)} key(s) x {runs} run(s)",
+                            f"at most {MAX_RUNS} runs in all (grid points x runs = {size})")
     keys, written, values = [], [], []
     for key, vals in grid.items():
         where = f"sweep.grid.{key}"

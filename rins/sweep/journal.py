@@ -31,50 +31,110 @@ def fingerprint(text, series):
 
 
 class JournalMismatch(ValueError):
-    """The folder holds the journal of another sweep (another scenario or --series)."""
+    """The folder holds the journal of another sweep (another scenario or --series), is
+    not a folder, or is in use by another sweep; ``str(e)`` is one line."""
 
 
 class Journal:
-    """The journal folder of output ``out`` for the sweep of effective text ``text``."""
+    """The journal folder of output ``out`` for the sweep of effective text ``text``.
+
+    ``open`` takes an exclusive lock (``flock`` on ``.lock`` inside the folder) that the
+    process holds until it ends: two sweeps on one output never write one journal; the
+    lock goes with the process, so a killed sweep leaves none behind."""
 
     def __init__(self, out, text, series, n_runs):
         self.path = Path(f"{out}.partial")
         self.text, self.series, self.n_runs = text, bool(series), int(n_runs)
         self.meta = {"format": FORMAT, "sha256": fingerprint(text, series),
                      "series": self.series, "runs": self.n_runs}
+        self.recomputed = 0         # damaged run files found by ``open``, to compute again
+        self._lock_fd = None
 
     def open(self, discard=False):
         """Create the folder, or reuse it when it is this sweep's; JournalMismatch when it
-        is another's (unless ``discard``: then it is emptied). Returns the finished runs."""
+        is another's (unless ``discard``: then it is emptied), is a file, or is locked by
+        another sweep. A damaged run file (cut short, not a run) is removed, counted in
+        ``recomputed``; a damaged ``sweep.json`` beside this sweep's own scenario text is
+        written again. Returns the finished runs."""
+        if self.path.exists() and not self.path.is_dir():
+            raise JournalMismatch(f"'{self.path}' is a file, not the journal folder of the "
+                                  "sweep; move it away or choose another -o")
+        self.path.mkdir(parents=True, exist_ok=True)
+        self._lock()
+        try:
+            return self._open(discard)
+        except BaseException:
+            self.close()
+            raise
+
+    def _open(self, discard):
         meta_file = self.path / "sweep.json"
-        if self.path.exists():
-            try:
-                meta = json.loads(meta_file.read_text())
-            except (OSError, ValueError):
-                meta = None
-            # a folder stopped before its fingerprint was written holds no run either
-            fresh = meta is None and not any(self.path.glob("run-*.npz"))
-            if meta != self.meta:
-                if not (discard or fresh):
-                    raise JournalMismatch(
-                        f"'{self.path}' holds the runs of another sweep (another scenario or "
-                        "--series); pass --force to discard them, or choose another -o")
-                shutil.rmtree(self.path)
-        if not self.path.exists():
-            self.path.mkdir(parents=True)
+        try:
+            meta = json.loads(meta_file.read_text())
+        except (OSError, ValueError):
+            meta = None
+        if meta != self.meta:
+            runs = list(self.path.glob("run-*.npz"))
+            ours = meta is None and self._text_is_ours() and all(
+                self._has_series(p) in (None, self.series) for p in runs)
+            if not (discard or not runs or ours):
+                raise JournalMismatch(
+                    f"'{self.path}' holds the runs of another sweep (another scenario or "
+                    "--series); pass --force to discard them, or choose another -o")
+            if not ours:
+                for p in self.path.iterdir():
+                    if p.name != ".lock":
+                        shutil.rmtree(p) if p.is_dir() else p.unlink()
             _atomic(self.path / "scenario.yaml", self.text.encode())
             _atomic(meta_file, json.dumps(self.meta, indent=1).encode())
-        return self.done()
+        return self.done(check=True)
 
-    def done(self):
-        """Sorted run numbers with a file."""
+    def _lock(self):
+        import fcntl
+        fd = os.open(self.path / ".lock", os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            raise JournalMismatch(f"another rins sweep is writing '{self.path}' (its journal "
+                                  "is locked); wait for it to end, or choose another -o") from None
+        self._lock_fd = fd
+
+    def _text_is_ours(self):
+        try:
+            return (self.path / "scenario.yaml").read_text(encoding="utf-8") == self.text
+        except (OSError, ValueError):
+            return False
+
+    @staticmethod
+    def _has_series(path):
+        """Whether run file ``path`` holds series (None: unreadable)."""
+        try:
+            with np.load(path) as z:
+                return any(k.startswith(PREFIX) for k in z.files)
+        except Exception:           # a damaged file: numpy and zipfile raise many types
+            return None
+
+    def done(self, check=False):
+        """Sorted run numbers with a file; ``check``: each file read back, a damaged one
+        removed (and counted in ``recomputed``)."""
         runs = []
         for p in self.path.glob("run-*.npz"):
             try:
-                runs.append(int(p.stem[4:]))
+                run = int(p.stem[4:])
             except ValueError:
                 continue
-        return sorted(r for r in runs if 0 <= r < self.n_runs)
+            if not 0 <= run < self.n_runs:
+                continue
+            if check:
+                try:
+                    self.read(run)
+                except Exception:   # cut short (BadZipFile, EOFError), not a run (KeyError)
+                    p.unlink(missing_ok=True)
+                    self.recomputed += 1
+                    continue
+            runs.append(run)
+        return sorted(runs)
 
     def write(self, run, row, series, status):
         """Record run ``run`` (atomically)."""
@@ -100,6 +160,13 @@ class Journal:
 
     def remove(self):
         shutil.rmtree(self.path, ignore_errors=True)
+        self.close()
+
+    def close(self):
+        """Give the lock up (the process's end does too)."""
+        if self._lock_fd is not None:
+            os.close(self._lock_fd)
+            self._lock_fd = None
 
 
 def _atomic(path, data):

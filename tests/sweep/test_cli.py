@@ -197,7 +197,76 @@ def test_the_journal_of_another_sweep_is_refused_unless_forced(tmp_path, capsys)
     other = Journal(out, "name: another\n", False, 2)
     other.open()
     other.write(0, {"final_dlat": 1.0}, None, "")
+    other.close()                            # that sweep has ended
     _refused(["sweep", str(sc), "-o", str(out), "--workers", "1", "-q"], capsys,
              "holds the runs of another sweep")
     assert main(["sweep", str(sc), "-o", str(out), "--workers", "1", "-q", "--force"]) == 0
     assert out.exists() and not other.path.exists()
+
+
+def _journal_of(sc, out, runs=2):
+    from rins.config import load_scenario
+    from rins.sweep.journal import Journal
+    return Journal(out, load_scenario(sc).text, False, runs)
+
+
+def test_a_damaged_journal_is_recomputed_where_damaged_and_said_so(tmp_path, capsys,
+                                                                   monkeypatch):
+    sc = write(tmp_path, "{runs: 3}")
+    out, whole = tmp_path / "j.h5", tmp_path / "whole.h5"
+    assert main(["sweep", str(sc), "-o", str(whole), "--workers", "1", "-q"]) == 0
+    # the journal of a sweep stopped after its three runs, then damaged: one run file
+    # cut short (a full disk, a copy), its sweep.json garbled
+    from rins.sweep import runner
+    jr = _journal_of(sc, out, 3)
+    jr.open()
+    for run, row, series, status in runner.execute(_load(sc), range(3), False):
+        jr.write(run, row, series, status)
+    jr.close()
+    (jr.path / "run-1.npz").write_bytes((jr.path / "run-1.npz").read_bytes()[:40])
+    (jr.path / "sweep.json").write_text("{garbled")
+    real, calls = runner.run_one, []
+
+    def counted(scenario, seed=None, series=False):
+        calls.append(seed)
+        return real(scenario, seed, series)
+    monkeypatch.setattr(runner, "run_one", counted)
+    capsys.readouterr()
+    assert main(["sweep", str(sc), "-o", str(out), "--workers", "1", "-q"]) == 0
+    err = capsys.readouterr().err
+    assert "1 damaged run file(s)" in err and len(calls) == 1, (err, calls)
+    with h5py.File(out, "r") as a, h5py.File(whole, "r") as b:
+        assert np.array_equal(a["summary/final_dlat"][()], b["summary/final_dlat"][()])
+    assert not jr.path.exists()
+
+
+def _load(sc):
+    from rins.config import load_scenario
+    return load_scenario(sc)
+
+
+def test_a_journal_path_that_is_a_file_or_in_use_is_one_line(tmp_path, capsys):
+    sc = write(tmp_path, "{runs: 2}")
+    out = tmp_path / "j.h5"
+    (tmp_path / "j.h5.partial").write_text("not a folder")
+    _refused(["sweep", str(sc), "-o", str(out), "--workers", "1", "-q"], capsys, "is a file")
+    (tmp_path / "j.h5.partial").unlink()
+    busy = _journal_of(sc, out)
+    busy.open()                               # another sweep on this output, still running
+    try:
+        _refused(["sweep", str(sc), "-o", str(out), "--workers", "1", "-q"], capsys,
+                 "another rins sweep is writing")
+    finally:
+        busy.close()
+    assert not out.exists()
+
+
+def test_a_huge_grid_and_too_many_workers_are_refused_at_once(tmp_path, capsys):
+    lon = "[" + ", ".join(f"{k * 0.1:.1f} deg" for k in range(1001)) + "]"
+    h = "[" + ", ".join(f"{k} m" for k in range(1000)) + "]"
+    sc = write(tmp_path, f"{{grid: {{site.longitude: {lon}, site.height: {h}}}}}")
+    assert _refused(["sweep", str(sc), "-o", str(tmp_path / "o.h5")], capsys,
+                    "at most 1000000 runs") < 30
+    sc = write(tmp_path, "{runs: 2}", name="w")
+    _refused(["sweep", str(sc), "-o", str(tmp_path / "o.h5"), "--workers", "64"], capsys,
+             "--workers")
