@@ -106,10 +106,15 @@ def _rate(r, sensor, imu_rate, duration):
 
 
 def _positive(r, key, vector=False):
+    """A 1-sigma noise, at least its floor ``rins.aiding.checks.MIN_NOISE``."""
+    from ..aiding.checks import MIN_NOISE
     v = r(key)
-    if not np.all(np.asarray(v) > 0):
-        r.fail(key, "a 1-sigma noise > 0 (a measurement without noise would make its "
-                    "covariance singular)" + (", or 3 of them" if vector else ""))
+    unit = "m/s" if "velocity" in key or any(s in key for s in (".odometer.", ".zupt.")) \
+        else "m"
+    if not np.all(np.asarray(v) >= MIN_NOISE[unit]):
+        r.fail(key, f"a 1-sigma noise >= {MIN_NOISE[unit]:g} {unit} (a measurement without "
+                    "noise would make its covariance singular)"
+                    + (", or 3 of them" if vector else ""))
     return v
 
 

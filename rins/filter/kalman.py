@@ -35,6 +35,7 @@ import h5py
 import numpy as np
 
 from .. import earth as _earth
+from ..aiding.checks import check_streams
 from ..config import parse_scenario
 from ..constants import ARCSEC_RAD, DEG_H_RAD_S, DEG_RAD
 from ..core.strapdown import STATE_SIZE, VERTICAL_MODES, mechanize
@@ -206,6 +207,11 @@ def run_filter(path, aiding=None, options=None, progress=False, protect=None):
     protect = protect or nullcontext
     with protect():
         f, sc, truth_d, aiding, streams = _read_dataset(path, aiding)
+    try:
+        check_streams(streams, sc.dt, sc.duration, path)
+    except BaseException:
+        f.close()
+        raise
     try:
         with threadpool_limits(1, user_api="blas"):   # small matrices: threads cost 100x
             return _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter,

@@ -192,6 +192,59 @@ def test_command_refusals_are_one_line(static_runs, tmp_path, capsys):
         assert not (tmp_path / f"{name}.h5").exists()
 
 
+def _replace(g, name, value):
+    del g[name]
+    g[name] = value
+
+
+# each a way a file's aiding stream can be wrong, and a word of the one-line refusal;
+# before, each was fused (the times rounded to the nearest sample, the NaN carried into
+# the estimate) or ended in a traceback (LinAlgError: Singular matrix for a zero noise)
+BAD_STREAMS = {
+    "reversed": (lambda g: _replace(g, "t", g["t"][()][::-1]), "strictly increasing"),
+    "duplicated": (lambda g: _replace(g, "t", np.repeat(g["t"][()][:g["t"].shape[0] // 2 + 1],
+                                                        2)[:g["t"].shape[0]]),
+                   "strictly increasing"),
+    "half a sample off": (lambda g: _replace(g, "t", g["t"][()] - 0.005), "sample grid"),
+    "NaN time": (lambda g: g["t"].__setitem__(3, np.nan), "finite times"),
+    "NaN fix": (lambda g: g["v_n"].__setitem__((5, 1), np.nan), "finite values"),
+    "1-D v_n": (lambda g: _replace(g, "v_n", g["v_n"][()][:, 0]), "shape"),
+    "no epoch": (lambda g: (_replace(g, "t", np.empty(0)), _replace(g, "v_n", np.empty((0, 3)))),
+                 "non-empty"),
+    "zero noise": (lambda g: g.attrs.__setitem__("noise", 0.0), ">= 1e-09"),
+    "1e-200 noise": (lambda g: g.attrs.__setitem__("noise", 1e-200), ">= 1e-09"),
+    "NaN noise": (lambda g: g.attrs.__setitem__("noise", np.nan), "finite 1-sigma"),
+    "after the run": (lambda g: _replace(g, "t", g["t"][()] + 3600.0), "within (0"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_STREAMS))
+def test_an_aiding_stream_the_filter_cannot_fuse_is_one_line(static_runs, tmp_path, capsys,
+                                                             case):
+    _, path, _ = static_runs["none"]
+    bad = tmp_path / "bad.h5"
+    bad.write_bytes(path.read_bytes())
+    mutate, phrase = BAD_STREAMS[case]
+    with h5py.File(bad, "a") as f:
+        mutate(f["aiding/zupt"])
+    before = bad.read_bytes()
+    status = main(["filter", str(bad), "-o", str(tmp_path / "e.h5"), "-q"])
+    err = capsys.readouterr().err.strip()
+    assert status == 2 and err.count("\n") == 0 and err.startswith("rins: error: "), err
+    assert "/aiding/zupt" in err and phrase in err, err
+    assert bad.read_bytes() == before and not (tmp_path / "e.h5").exists()
+
+
+def test_a_noise_below_the_floor_is_refused_by_rins_run_too(tmp_path):
+    from rins.exceptions import ScenarioError
+    for text, key in (("zupt: {rate: 1 Hz, noise: 1e-200 m/s}", "aiding.zupt.noise"),
+                      ("position: {rate: 1 Hz, noise: 0 m}", "aiding.position.noise")):
+        with pytest.raises(ScenarioError, match=">= 1e-09") as e:
+            parse_scenario(f"name: x\nduration: 1 min\naiding: {{{text}}}\n")
+        assert e.value.key == key
+    parse_scenario("name: x\nduration: 1 min\naiding: {zupt: {rate: 1 Hz, noise: 1e-9 m/s}}\n")
+
+
 def test_a_non_finite_increment_is_refused_by_filter_and_mechanize(static_runs, tmp_path,
                                                                    capsys):
     # one NaN in /imu: before, `rins filter` wrote an estimate mostly NaN and `rins
