@@ -47,6 +47,12 @@ def _series(path):
     return out
 
 
+def _text(name):
+    """A name as plain text in a figure: '$' would start a mathtext formula (and fail on
+    a bad one, with an empty message)."""
+    return name.replace("$", r"\$")
+
+
 def figure(path):
     """The matplotlib Figure of dataset ``path`` (module docstring), or of a SWEEP.h5
     (its format attribute; ``rins.sweep.plot``)."""
@@ -60,7 +66,7 @@ def figure(path):
     d = _series(path)
     t = d["t"] / 3600.0
     fig, ax = plt.subplots(3, 2, figsize=(12, 10), sharex=True, constrained_layout=True)
-    fig.suptitle(f"{d['name']}: navigation errors (computed minus true)")
+    fig.suptitle(f"{_text(d['name'])}: navigation errors (computed minus true)")
     a = ax[0, 0]
     for key, label in (("north", "north"), ("east", "east"), ("horizontal", "horizontal")):
         a.plot(t, d[key], label=label)

@@ -1,6 +1,7 @@
 """rins mechanize (issue 14, part 2): a dataset's own /imu gives its /nav bit for bit; a
 gnss-ins-sim record of a known motion (point rates) and a PSINS one (increments) match
 their reference within what their own integration allows; bad input one line each."""
+import os
 import h5py
 import numpy as np
 import pytest
@@ -237,3 +238,19 @@ def test_dataset_without_imu_and_existing_output(tmp_path, run_cli):
     assert (tmp_path / "o.h5").read_text() == "keep"
     r = run_cli("mechanize", tmp_path / "run.h5", "-o", tmp_path / "run.h5", "--force")
     assert r.returncode == 2 and "the record itself" in r.stderr
+
+
+def test_the_layout_is_read_from_the_content_not_the_name(tmp_path, run_cli):
+    # a rins dataset named .dat was read as a CSV; a FIFO was "no such file"
+    sc = load_scenario(STATIC, ["duration=1 min", "output.imu=true"])
+    from rins.dataset import DatasetWriter
+    with DatasetWriter(tmp_path / "run.dat", sc, imu=True) as w:
+        simulate(sc, sink=w.sink, imu_sink=w.imu_sink)
+    r = run_cli("mechanize", tmp_path / "run.dat", "-o", tmp_path / "o.h5", "-q")
+    assert r.returncode == 0, r.stderr
+    (tmp_path / "text.h5").write_text("t [s],wx [deg/s]\n0,0\n")
+    os.mkfifo(tmp_path / "fifo")
+    for name, phrase in (("text.h5", "signature is missing"), ("fifo", "a FIFO")):
+        r = run_cli("mechanize", tmp_path / name, "-o", tmp_path / "x.h5")
+        assert r.returncode == 2 and r.stderr.count("\n") == 1 and phrase in r.stderr, r.stderr
+    assert not (tmp_path / "x.h5").exists()

@@ -41,3 +41,13 @@ def test_plot_refuses_with_one_line(run_cli, tmp_path, dataset):
     r = run_cli("plot", dataset, "-o", "keep.png")
     assert r.returncode == 2 and "exists" in r.stderr
     assert (tmp_path / "keep.png").read_bytes() == b"keep"
+
+
+def test_a_name_with_dollars_is_drawn_as_text(run_cli, tmp_path):
+    # '$' starts matplotlib's mathtext: an unbalanced formula failed with an empty message
+    from rins import parse_scenario, simulate, write_dataset
+    sc = parse_scenario("name: 'a $x^$ b'\nduration: 60 s\n")
+    write_dataset(tmp_path / "d.h5", simulate(sc))
+    r = run_cli("plot", tmp_path / "d.h5", "-o", tmp_path / "d.png")
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "d.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -86,16 +86,21 @@ def detect_layout(path):
                  "or the PSINS one (imu.txt)")
     if not p.exists():
         _fail(p, "an existing file or folder (no such file)")
-    if p.suffix.lower() == ".mat":
-        return "hdf5"
-    if p.suffix.lower() in (".h5", ".hdf5", ".hdf"):
-        import h5py
+    if not p.is_file():
+        _fail(p, "a regular file or a folder (this is a device, a FIFO or a socket)")
+    import h5py
+    # by content, not by name: a rins dataset named .dat is still one, and a CSV named .h5
+    # is not (h5py.is_hdf5 reads the signature, also behind a MATLAB v7.3 user block)
+    if h5py.is_hdf5(p):
         try:
             with h5py.File(p, "r") as f:
                 # a rins dataset carries its format; mechanize says when /imu is missing
                 return "rins" if "format" in f.attrs else "hdf5"
         except OSError:
             _fail(p, "a readable HDF5 file")
+    if p.suffix.lower() in (".h5", ".hdf5", ".hdf", ".mat"):
+        _fail(p, "an HDF5 file (its signature is missing: not HDF5, or a MATLAB file older "
+                 "than v7.3, which is not HDF5: save it with -v7.3)")
     return "csv"
 
 

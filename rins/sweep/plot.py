@@ -20,6 +20,11 @@ PANELS = (("horizontal position error", "m", "final_horizontal", None, 1.0, "hor
           ("north velocity error dV_N", "m/s", "final_dv", 1, 1.0, "dv"))
 
 
+
+def _text(name):
+    """A name as plain text in a figure: '$' would start a mathtext formula."""
+    return name.replace("$", r"\$")
+
 def _pick(a, comp):
     a = np.asarray(a, dtype=float)
     return a if comp is None else a[..., comp]
@@ -79,7 +84,7 @@ def _grid(fig, ax, data):
     groups = {}
     for p in range(P):
         groups.setdefault(tuple(idx[p][1:]), []).append(p)
-    fig.suptitle(f"{a['name']}: final errors against {key} over {a['runs_per_point']} "
+    fig.suptitle(f"{_text(a['name'])}: final errors against {key} over {a['runs_per_point']} "
                  "Monte Carlo run(s) per point")
     for x, (title, yunit, col, comp, factor, _) in zip(ax.ravel(), PANELS):
         for g, (rest, pts) in enumerate(sorted(groups.items())):
@@ -114,8 +119,8 @@ def _over_time(fig, ax, data):
     a = data["attrs"]
     s = data["series_stats"][0]
     t = s["t"] / 3600.0
-    fig.suptitle(f"{a['name']}: error series over {int(data['stats']['n'][0])} Monte Carlo "
-                 "runs")
+    n = int(data["stats"]["n"][0])
+    fig.suptitle(f"{_text(a['name'])}: error series over {n} Monte Carlo runs")
     for x, (title, yunit, _, comp, factor, q) in zip(ax.ravel(), PANELS):
         st = {name: _pick(s[q][name], comp) * factor for name in ("mean", "std", "p5", "p95",
                                                                   "p50")}
@@ -138,7 +143,7 @@ def _over_time(fig, ax, data):
 def _histograms(fig, ax, data):
     a, summ, lin = data["attrs"], data["summary"], data["linear"]
     ok = np.array([s == "" for s in summ["status"]])
-    fig.suptitle(f"{a['name']}: final errors of {int(ok.sum())} Monte Carlo runs")
+    fig.suptitle(f"{_text(a['name'])}: final errors of {int(ok.sum())} Monte Carlo runs")
     for x, (title, yunit, col, comp, factor, _) in zip(ax.ravel(), PANELS):
         v = _pick(summ[col][ok], comp) * factor
         v = v[np.isfinite(v)]
