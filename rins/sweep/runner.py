@@ -25,6 +25,7 @@ Units: rows in SI (m, rad, m/s), series as ``rins.simulation.Result.error`` plus
 import asyncio
 import hashlib
 import multiprocessing
+import os
 import signal
 
 import numpy as np
@@ -135,7 +136,27 @@ def _context():
         return multiprocessing.get_context("spawn")
     ctx = multiprocessing.get_context("forkserver")
     ctx.set_forkserver_preload(list(PRELOAD))
+    _start_forkserver_quietly()
     return ctx
+
+
+def _start_forkserver_quietly():
+    """Start multiprocessing's fork server with its standard error on /dev/null. A sweep
+    interrupted while the pool starts a worker unlinks the pool's semaphores under the
+    child the fork server is making, which then prints multiprocessing's own traceback
+    on the terminal (seen in ``python -m tools.signal_trials --command sweep``): the
+    command's one line is the whole story, the run is journaled or not. A worker's own
+    failures still reach the sweep, as the run's status or as a lost worker."""
+    from multiprocessing import forkserver
+    saved = os.dup(2)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 2)
+        forkserver.ensure_running()     # a no-op when it runs already
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(devnull)
 
 
 def execute(sc, runs, series, workers=1, scheduler=None):
