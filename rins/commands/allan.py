@@ -16,6 +16,7 @@ def add_arguments(p):
     base.add_json_arg(p)
     p.add_argument("--duration", default=None, metavar="TIME",
                    help="length of the stationary record (default: the scenario's duration)")
+    base.add_budget_args(p)
 
 
 def main(args):
@@ -34,6 +35,8 @@ def main(args):
         out, missing = base.output_path(args.output, force=args.force, suffixes=(".png",),
                                         inputs=[("scenario file", args.scenario)],
                                         what="a PNG file path")
+    from .resources import estimate_allan
+    base.check_budget(estimate_allan(sc, duration), out, args, "shorten --duration")
     result = allan.allan(sc, duration)
     rep = allan.report(result)
     if out is not None:

@@ -198,29 +198,74 @@ def remove_folders(missing):
             break
 
 
-def check_budget(memory, disk, out, max_memory, max_disk, hint):
-    """Refuse, before any work, a need of ``memory`` and ``disk`` bytes above the limits
-    ``max_memory`` (a size string such as '8 GiB') and ``max_disk`` (None: the free space
-    where ``out`` goes); ``hint``: what to lower, said in the message."""
+#: a command estimated to take longer says so first (on stderr, unless -q)
+NOTE_SECONDS = 600
+
+
+def add_budget_args(p):
+    """``--max-memory``, ``--max-disk`` and ``--max-time``: the limits ``check_budget``
+    holds the command's estimate to."""
+    p.add_argument("--max-memory", default="8 GiB", metavar="SIZE",
+                   help="refuse a command that needs more memory (default 8 GiB)")
+    p.add_argument("--max-disk", default=None, metavar="SIZE",
+                   help="refuse a command that writes more (default: the free space)")
+    p.add_argument("--max-time", default="12 h", metavar="TIME",
+                   help="refuse a command estimated to take longer (default 12 h; 'none': "
+                        "no limit)")
+
+
+def check_budget(est, out, args, hint):
+    """Refuse, before any work, a command whose estimate ``est`` (``resources.Estimate``)
+    exceeds the limits of ``add_budget_args`` (on ``args``): memory, disk where ``out``
+    goes (None: nothing written; the free space at most) and time; ``hint``: what to
+    lower, said in the message."""
     import shutil
-    from .resources import format_bytes, parse_bytes
+    from .resources import format_bytes, format_seconds, parse_bytes
     try:
-        max_memory_b = parse_bytes(max_memory, "--max-memory")
-        max_disk_b = None if max_disk is None else parse_bytes(max_disk, "--max-disk")
+        max_memory = parse_bytes(args.max_memory, "--max-memory")
+        max_disk = None if args.max_disk is None else parse_bytes(args.max_disk, "--max-disk")
     except ValueError as e:
         raise UsageError(str(e)) from None
-    if memory > max_memory_b:
-        raise UsageError(f"the command needs about {format_bytes(memory)} of memory, above "
-                         f"--max-memory {max_memory}; raise --max-memory or {hint}")
-    parent = Path(out).parent
-    while not parent.exists():
-        parent = parent.parent
-    free = shutil.disk_usage(parent).free
-    limit = free if max_disk_b is None else min(free, max_disk_b)
-    if disk > limit:
-        what = "free on the disk" if max_disk is None else f"--max-disk {max_disk}"
-        raise UsageError(f"the command writes up to {format_bytes(disk)}, above the "
-                         f"{format_bytes(limit)} {what}; {hint}")
+    max_time = None
+    if str(args.max_time).strip().lower() != "none":
+        from ..config.units import parse_quantity
+        max_time = parse_quantity(args.max_time, "time", "--max-time")
+    if est.total_memory > max_memory:
+        raise UsageError(f"the command needs about {format_bytes(est.total_memory)} of memory"
+                         + (f" ({est.processes} processes)" if est.processes > 1 else "") + ", "
+                         f"above --max-memory {args.max_memory}; raise --max-memory or {hint}")
+    if out is not None:
+        parent = Path(out).parent
+        while not parent.exists():
+            parent = parent.parent
+        free = shutil.disk_usage(parent).free
+        limit = free if max_disk is None else min(free, max_disk)
+        if est.disk > limit:
+            what = "free on the disk" if max_disk is None else f"--max-disk {args.max_disk}"
+            raise UsageError(f"the command writes up to {format_bytes(est.disk)}, above the "
+                             f"{format_bytes(limit)} {what}; {hint}")
+    if max_time is not None and est.seconds > max_time:
+        raise UsageError(f"the command would take about {format_seconds(est.seconds)} on this "
+                         f"machine, above --max-time {args.max_time}; raise --max-time or "
+                         f"{hint}")
+    if est.seconds > NOTE_SECONDS and not getattr(args, "quiet", False):
+        print(f"rins: note: the command will take about {format_seconds(est.seconds)} on this "
+              f"machine (an estimate; --max-time {args.max_time} limits it)", file=sys.stderr)
+
+
+def stored_scenario(path):
+    """The scenario stored in the rins file at ``path`` (its ``scenario`` attribute), for
+    an estimate before the work; None when the file cannot tell (the command's reader
+    then says why, in one line)."""
+    import h5py
+    from ..config import parse_scenario
+    try:
+        with h5py.File(path, "r") as f:
+            text = f.attrs["scenario"]
+        return parse_scenario(text if isinstance(text, str) else text.decode(),
+                              source=str(path))
+    except Exception:               # not a rins file, a damaged one: for the reader to say
+        return None
 
 
 def write_atomically(guard, writer, work):

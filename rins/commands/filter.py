@@ -14,6 +14,7 @@ from . import base
 def add_arguments(p):
     p.add_argument("dataset", help="HDF5 dataset written by `rins run --imu` with aiding")
     base.add_output_args(p, "ESTIMATE.h5", "the dataset's name with -filter.h5")
+    base.add_budget_args(p)
     p.add_argument("--aiding", default=None, metavar="NAMES",
                    help="comma-separated streams to fuse: gnss, baro, odometer, zupt, "
                         "position (default: every stream in the file)")
@@ -35,6 +36,9 @@ def main(args):
         aiding = [s.strip() for s in args.aiding.split(",") if s.strip()]
         if not aiding:
             return base.fail(f"--aiding: got '{args.aiding}', expected names such as gnss,zupt")
+    est = _estimate(src)
+    if est is not None:
+        base.check_budget(est, out, args, "filter a shorter dataset")
     guard = args.guard
     try:
         result = run_filter(src, aiding, progress=not args.quiet, protect=guard.protected)
@@ -63,3 +67,18 @@ def main(args):
         print(f"  mean NEES {np.mean(result.nees[1:]):.3g} ({result.dof} states)")
         print(f"wrote {out}")
     return base.EXIT_OK
+
+
+# scalar rows of one epoch of each aiding sensor
+ROWS = {"gnss": 6, "baro": 1, "odometer": 1, "zupt": 3, "position": 3}
+
+
+def _estimate(src):
+    """The ``resources.Estimate`` of filtering ``src``, from its stored scenario; None when
+    the file cannot tell (the filter's reader then says why, in one line)."""
+    from .resources import estimate_filter
+    sc = base.stored_scenario(src)
+    if sc is None:
+        return None
+    rate = sum(sc.aiding[s].rate * ROWS[s] for s in sc.aiding.sensors) if sc.aiding else 0.0
+    return estimate_filter(sc, rate)

@@ -22,6 +22,7 @@ def add_arguments(p):
                    default=None, help="the record's layout (default: detected)")
     p.add_argument("--force", action="store_true", help="overwrite an existing output file")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")
+    base.add_budget_args(p)
 
 
 def main(args):
@@ -34,6 +35,8 @@ def main(args):
     init = parse_init(args.init)
     sc, run, has_ref = prepare_record(args.record, scenario=args.scenario,
                                       overrides=args.overrides, init=init, layout=args.layout)
+    from .resources import estimate_mechanize
+    base.check_budget(estimate_mechanize(sc), out, args, "navigate a shorter record")
     guard = args.guard
     writer = DatasetWriter(out, sc, force=args.force)
 

@@ -15,6 +15,7 @@ def add_arguments(p):
     p.add_argument("-o", "--output", help="report file: .png, .pdf, .svg or .html "
                                           "(default: the dataset's name with .png)")
     p.add_argument("--force", action="store_true", help="overwrite an existing report")
+    base.add_budget_args(p)
 
 
 def main(args):
@@ -27,6 +28,10 @@ def main(args):
     out, missing = base.output_path(args.output, default=src.with_suffix(".png"),
                                     inputs=[("dataset", src)], force=args.force,
                                     suffixes=SUFFIXES, what="a report file path")
+    sc = base.stored_scenario(src)
+    if sc is not None:
+        from .resources import estimate_plot
+        base.check_budget(estimate_plot(sc.n_out), out, args, "plot a shorter dataset")
     base.make_folders(missing)
     try:
         with args.guard.protected():

@@ -1,21 +1,34 @@
-"""What a run will need before it starts: memory and disk, from the scenario alone.
+"""What a command will need before it starts: memory, disk, files and time, from its
+scenario alone, and the check against the limits the user sets.
 
-A run that cannot fit is refused with one line before any work (``rins run
---max-memory``, ``--max-disk`` raise the limits). The figures are upper bounds built
-from what is stored per output row and per IMU sample (float64 throughout):
+A command that cannot fit is refused with one line before any work (``--max-memory``,
+``--max-disk``, ``--max-time`` raise the limits). The figures come from a cost model per
+command: a fixed part (the interpreter, the libraries, the loaded kernels: ``BASE_*``)
+and parts proportional to what the command handles (IMU samples, output rows, aiding
+epochs, runs), float64 throughout:
 
-* memory: the process itself (Python, numpy, numba, h5py, the loaded kernels: about
-  ``BASE_MEMORY``), the general generator's read-ahead blocks and the writer's blocks in
-  flight (``STREAM_MEMORY``): the output streams to the file in blocks, so nothing grows
-  with the run (60 h at 10 Hz output and 1000 h at 1 Hz peak at 240-244 MB,
-  ``python -m tools.bench`` section 6). ``ROW_MEMORY`` is what a ``Result`` held whole
-  (``simulate`` without a sink, from Python) costs per output row;
+* memory: the process itself, the general generator's read-ahead blocks and the
+  writer's blocks in flight (``STREAM_MEMORY``): the output streams to the file in
+  blocks, so nothing grows with the run (60 h at 10 Hz output and 1000 h at 1 Hz peak
+  at 240-244 MB, ``python -m tools.bench`` section 6). ``ROW_MEMORY`` is what a
+  ``Result`` held whole (``simulate`` without a sink, ``rins validate``) costs per
+  output row;
 * disk: the output groups per row (``ROW_DISK``, uncompressed: an upper bound) and, with
-  ``--imu``, four (n, 3) arrays and the time per IMU sample (``IMU_SAMPLE_DISK``).
+  ``--imu``, four (n, 3) arrays and the time per IMU sample (``IMU_SAMPLE_DISK``);
+* time: seconds per IMU sample, per output row, per filter update, at the speed of the
+  machine the constants were measured on (``SECONDS``), scaled by this machine's speed
+  as a short probe measures it now (``speed_factor``: a fixed mix of numpy and Python
+  work, against its time on that machine), with a warm numba cache (a cold one adds the
+  compiling, ``docs/architecture.md``).
 
-``tools/bench.py`` measures the real peak of the 60 h paper run against these.
+``python -m tools.estimates`` runs every command at three sizes and prints each estimate
+against the measured peak RSS and wall time.
 """
-BASE_MEMORY = 300 * 2**20        # B: interpreter, libraries, kernels, chunk buffers
+import time
+from dataclasses import dataclass
+
+BASE_MEMORY = 250 * 2**20        # B: interpreter, libraries, kernels, chunk buffers
+FILE_DISK = 512 * 2**10          # B: an HDF5 file's own: metadata, scales, the scenario
 STREAM_MEMORY = 100 * 2**20      # B: output blocks being post-processed and encoded
 READ_AHEAD_MEMORY = 80 * 2**20   # B: three 2^18-sample blocks of 9 channels (general path)
 # B per output row held in memory: the mechanization's rows (10), truth, nav and error
@@ -23,16 +36,161 @@ READ_AHEAD_MEMORY = 80 * 2**20   # B: three 2^18-sample blocks of 9 channels (ge
 ROW_MEMORY = (10 + 44 + 20) * 8
 ROW_DISK = 44 * 8                # B per output row: /truth, /nav, /error, uncompressed
 IMU_SAMPLE_DISK = (4 * 3 + 1) * 8   # B per IMU sample: dtheta_true, dv_true, dtheta, dv, t
+ALLAN_FAST, ALLAN_SLOW = 1 << 20, 2_000_000   # rows of its fast and slow phase records
+ALLAN_COPIES = 3                 # the records and the second differences made of them
+# B per output row of the filter: /truth, /nav, /error as a run's, /sigma, /estimate,
+# /nees and their temporaries, held whole until written
+FILTER_ROW_MEMORY = (44 + 30 + 20) * 8 * 3
+PLOT_ROW_MEMORY = 44 * 8 * 4     # B per row read for a figure, with matplotlib's copies
+JOURNAL_RUN_DISK = 4096          # B per run file of a sweep's journal (a summary row)
+FIGURE_DISK = 2**20              # B: a report (PNG, PDF, SVG or HTML) at most
+FILTER_BASE_MEMORY = 80 * 2**20  # B: scipy, filterpy, the filter's matrices
+
+#: seconds per unit on the reference machine (the 2-core machine of ``tools.estimates``)
+SECONDS = {
+    "start": 1.2,                 # interpreter, imports, the kernels from the cache, exit
+    "general_start": 0.7,         # the truth generator of a moving vehicle or stepped table
+    "sweep_start": 2.5,           # the workers started, each loading the kernels
+    "sweep_run": 0.5,             # a run's set-up, summary row and journal file
+    "static_sample": 1.8e-7,      # increments, sensors, mechanization of a static base
+    "general_sample": 4.0e-7,     # a moving vehicle or a stepped table: the generator too
+    "imu_sample": 2.0e-7,         # one stored IMU sample (--imu), deflated
+    "row": 5.0e-6,                # one output row: errors, HDF5, deflate
+    "allan_sample": 1.5e-7,       # one sample of the stationary record
+    "allan_row": 2.0e-6,          # one row of its phase records, over every tau
+    "filter_start": 2.5,          # scipy, filterpy, the error-state model
+    "filter_sample": 2.0e-5,      # one IMU sample re-mechanized, covariance steps
+    "filter_update": 1.0e-4,      # one scalar measurement update
+    "mechanize_start": 1.0,       # the record read and the truth rebuilt
+    "mechanize_sample": 3.0e-7,   # one recorded sample read and navigated
+    "plot_row": 2.0e-5,           # one row read and drawn
+    "plot": 2.0,                  # matplotlib's import and the figure's save
+}
+#: the probe's seconds on the reference machine (``speed_factor``)
+PROBE_REFERENCE_S = 0.004
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """What a command needs at most: memory [B] (the peak resident memory of each of its
+    ``processes``), disk [B] written, files written, seconds of wall time on this
+    machine (warm numba cache)."""
+    memory: float
+    disk: float = 0.0
+    files: int = 1
+    seconds: float = 0.0
+    processes: int = 1
+
+    @property
+    def total_memory(self):
+        """[B] of all its processes together."""
+        return self.memory * self.processes
+
+    def __str__(self):
+        return (f"{format_bytes(self.total_memory)} of memory, {format_bytes(self.disk)} on "
+                f"disk in {self.files} file(s), {format_seconds(self.seconds)}")
+
+
+def speed_factor(_cache={}):
+    """This machine's time for the probe over the reference machine's (1: as fast; 2: half
+    as fast), measured once per process: the fastest of five runs of a fixed mix of numpy
+    and Python work (~4 ms on the reference machine; the fastest, since the other
+    processes of the moment cannot be foreseen)."""
+    if "f" not in _cache:
+        import numpy as np
+        x = np.linspace(0.0, 1.0, 200_000)
+        times = []
+        for _ in range(6):
+            t0 = time.perf_counter()
+            s = 0.0
+            for i in range(20_000):
+                s += i * 0.5
+            np.sin(x).sum()
+            np.cumsum(x)
+            times.append(time.perf_counter() - t0)
+        _cache["f"] = min(times[1:]) / PROBE_REFERENCE_S
+    return _cache["f"]
+
+
+def _seconds(**parts):
+    """Seconds on this machine of ``SECONDS[name] * count`` summed, with the start."""
+    return speed_factor() * (SECONDS["start"] + sum(SECONDS[k] * n for k, n in parts.items()))
+
+
+def _general(sc):
+    return sc.trajectory.moving or not sc.turntable.closed_form
 
 
 def estimate(sc, store_imu=False, streaming=True):
     """(memory [B], disk [B]) a run of scenario ``sc`` needs at most; ``streaming``: the
     output goes to a file as it is made (``rins run``), else it is held whole."""
-    general = sc.trajectory.moving or not sc.turntable.closed_form
+    e = estimate_run(sc, store_imu, streaming)
+    return e.memory, e.disk
+
+
+def estimate_run(sc, store_imu=False, streaming=True):
+    """The ``Estimate`` of ``rins run`` (``streaming``) or of ``simulate`` held whole."""
+    general = _general(sc)
     memory = BASE_MEMORY + (READ_AHEAD_MEMORY if general else 0) + (
         STREAM_MEMORY if streaming else sc.n_out * ROW_MEMORY)
-    disk = sc.n_out * ROW_DISK + ((sc.n_steps + 1) * IMU_SAMPLE_DISK if store_imu else 0)
-    return memory, disk
+    disk = FILE_DISK + sc.n_out * ROW_DISK + (
+        (sc.n_steps + 1) * IMU_SAMPLE_DISK if store_imu else 0)
+    sample = "general_sample" if general else "static_sample"
+    seconds = _seconds(**{sample: sc.n_steps, "row": sc.n_out, "general_start": general,
+                          "imu_sample": sc.n_steps if store_imu else 0})
+    return Estimate(memory, disk if streaming else 0.0, 1 if streaming else 0, seconds)
+
+
+def estimate_validate(sc):
+    """``rins validate``: the run held whole, then the theory and the fits over its rows."""
+    e = estimate_run(sc, streaming=False)
+    return Estimate(e.memory + sc.n_out * 20 * 8 * 4, 0.0, 0, e.seconds)
+
+
+def estimate_allan(sc, duration):
+    """``rins allan`` of a stationary record of ``duration`` [s]: its samples made, then
+    the phase records (``rins.sensors.allan.stationary_record``) analysed."""
+    n = int(round(duration / sc.dt))
+    rows = min(ALLAN_FAST, n) + 1 + n // max(1, -(-n // ALLAN_SLOW)) + 1
+    memory = BASE_MEMORY + ALLAN_COPIES * rows * 6 * 8
+    return Estimate(memory, 0.0, 0, _seconds(allan_sample=n, allan_row=rows))
+
+
+def estimate_filter(sc, updates_per_s):
+    """``rins filter`` of a dataset of scenario ``sc`` fusing ``updates_per_s`` scalar
+    updates a second."""
+    memory = BASE_MEMORY + FILTER_BASE_MEMORY + sc.n_out * FILTER_ROW_MEMORY
+    disk = FILE_DISK + sc.n_out * (ROW_DISK + 30 * 8)
+    return Estimate(memory, disk, 1, _seconds(filter_start=1, filter_sample=sc.n_steps,
+                                              row=sc.n_out,
+                                              filter_update=updates_per_s * sc.duration))
+
+
+def estimate_mechanize(sc):
+    """``rins mechanize`` of a record of scenario ``sc``'s length, streamed to the file."""
+    memory = BASE_MEMORY + STREAM_MEMORY
+    return Estimate(memory, FILE_DISK + sc.n_out * ROW_DISK, 1,
+                    _seconds(mechanize_start=1, mechanize_sample=sc.n_steps, row=sc.n_out))
+
+
+def estimate_plot(rows):
+    """``rins plot`` of a dataset of ``rows`` output rows."""
+    return Estimate(BASE_MEMORY + rows * PLOT_ROW_MEMORY, FIGURE_DISK, 1,
+                    speed_factor() * (SECONDS["start"] + SECONDS["plot"]
+                                      + SECONDS["plot_row"] * rows))
+
+
+def estimate_sweep(sc, runs, series, workers):
+    """``rins sweep`` of ``runs`` runs of scenario ``sc`` (its sweep block) on ``workers``
+    local processes: each worker holds one run whole, the journal a file a run."""
+    run = estimate_run(sc, streaming=False)
+    per_run_disk = JOURNAL_RUN_DISK + (sc.n_out * 20 * 8 if series else 0)
+    disk = FILE_DISK + runs * per_run_disk * 2      # the journal, then SWEEP.h5
+    start = speed_factor() * SECONDS["start"]
+    seconds = speed_factor() * (SECONDS["start"] + SECONDS["sweep_start"]) + \
+        (run.seconds - start + speed_factor() * SECONDS["sweep_run"]) * \
+        -(-runs // max(workers, 1))
+    return Estimate(run.memory, disk, runs + 3, seconds, processes=1 + workers)
 
 
 def format_bytes(n):
@@ -41,6 +199,14 @@ def format_bytes(n):
         if n >= size:
             return f"{n / size:.3g} {unit}"
     return f"{int(n)} B"
+
+
+def format_seconds(s):
+    """'1.5 h' style text of a duration in seconds."""
+    for unit, size in (("d", 86400), ("h", 3600), ("min", 60)):
+        if s >= size:
+            return f"{s / size:.3g} {unit}"
+    return f"{s:.2g} s"
 
 
 def parse_bytes(text, option):

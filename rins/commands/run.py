@@ -2,8 +2,8 @@
 a scenario into an HDF5 dataset (docs/dataset.md).
 
 The output defaults to ``results/<name>.h5``. Before any work: the output path
-(``base.output_path``) and the memory and disk the run needs (``resources.estimate``
-against ``--max-memory`` and ``--max-disk``). Exit 0; 2 for bad input or a non-finite
+(``base.output_path``) and the memory, disk and time the run needs
+(``resources.estimate_run`` against ``--max-memory``, ``--max-disk``, ``--max-time``). Exit 0; 2 for bad input or a non-finite
 result (one line, nothing written); 1 for a failed write; 128 + n for a signal. On a cold
 numba cache of a moving run the compile helper (``warmup``) compiles the run's last
 kernels meanwhile.
@@ -18,10 +18,7 @@ def add_arguments(p):
     base.add_output_args(p, "HDF5 file", "results/<name>.h5")
     p.add_argument("--imu", action="store_true", help="also store full-rate increments in /imu")
     p.add_argument("--chunk", type=int, default=None, help="samples per kernel call")
-    p.add_argument("--max-memory", default="8 GiB", metavar="SIZE",
-                   help="refuse a run that needs more memory (default 8 GiB)")
-    p.add_argument("--max-disk", default=None, metavar="SIZE",
-                   help="refuse a run that writes more (default: the free space)")
+    base.add_budget_args(p)
 
 
 def main(args):
@@ -29,7 +26,7 @@ def main(args):
     from ..dataset import DatasetWriter
     from ..report import check_result, format_summary
     from ..simulation import DEFAULT_CHUNK, simulate
-    from .resources import estimate
+    from .resources import estimate_run
 
     if args.chunk is not None and args.chunk <= 0:
         return base.fail(f"--chunk: got {args.chunk}, expected a positive number of samples")
@@ -40,8 +37,7 @@ def main(args):
     default = None if args.output is not None else base.default_name(sc, "results/{name}.h5")
     out, missing = base.output_path(args.output, default=default, force=args.force,
                                     inputs=[("scenario file", args.scenario)])
-    memory, disk = estimate(sc, store_imu)
-    base.check_budget(memory, disk, out, args.max_memory, args.max_disk,
+    base.check_budget(estimate_run(sc, store_imu), out, args,
                       "lower output.rate, duration or drop --imu")
     guard = args.guard
     writer = DatasetWriter(out, sc, force=args.force, imu=store_imu)

@@ -31,6 +31,7 @@ def add_arguments(p):
     p.add_argument("--summary", action="store_true",
                    help="with a SWEEP.h5 in place of the scenario: print its statistics")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")
+    base.add_budget_args(p)
 
 
 def _summary(path):
@@ -93,6 +94,10 @@ def _sweep(args, sc, client):
     out, missing = base.output_path(args.output, default=default, force=args.force,
                                     inputs=[("scenario file", args.scenario)])
     n = sc.sweep.n_runs
+    from .resources import estimate_sweep
+    workers = 1 if client is not None else min(args.workers or os.cpu_count() or 1, n)
+    base.check_budget(estimate_sweep(sc, n, args.series, workers), out, args,
+                      "fewer runs or grid points, a shorter duration or no --series")
     base.make_folders(missing)
     jr = _journal.Journal(out, sc.text, args.series, n)
     try:

@@ -11,11 +11,15 @@ from . import base
 
 def add_arguments(p):
     base.add_scenario_args(p, json=True)
+    base.add_budget_args(p)
 
 
 def main(args):
     from .. import validate
+    from .resources import estimate_validate
     sc = base.scenario(args)
+    base.check_budget(estimate_validate(sc), None, args, "shorten duration or lower "
+                      "output.rate (the run is held whole for the fits)")
     try:
         report = validate.validate(sc)
     except ValueError as e:

@@ -8,8 +8,8 @@ import stat
 
 import pytest
 
-from rins.cli import main
 from tests.helpers import SCENARIOS
+from tests.helpers import refused as _refused
 
 ROTATING = SCENARIOS / "paper-3.1-rotating.yaml"
 
@@ -47,16 +47,6 @@ def _digests(folder):
         out[p.name] = (kind, hashlib.sha256(p.read_bytes()).hexdigest()
                        if stat.S_ISREG(st.st_mode) else os.readlink(p) if p.is_symlink() else "")
     return out
-
-
-def _refused(args, capsys, *phrases):
-    status = main(args)
-    err = capsys.readouterr().err
-    assert status == 2, (status, err)
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("rins: error: "), err
-    for p in phrases:
-        assert p in lines[0], lines[0]
 
 
 def _node(folder, kind, suffix):
