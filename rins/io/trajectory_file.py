@@ -132,42 +132,85 @@ def parse_header(path, key, cells, required, optional, kinds=None):
     return cols
 
 
+#: rows converted to floats at a time: memory holds floats per row, never the text's cells
+BLOCK_ROWS = 1 << 16
+
+
 def read_csv_columns(path, key, required, optional, kinds=None):
     """The columns of a CSV file as SI float arrays {name: (n,)}, the header checked by
-    ``parse_header``; a cell that is not a number names its line and column."""
+    ``parse_header``; a cell that is not a number names its line and column. The file is
+    read in blocks of ``BLOCK_ROWS`` rows, each turned into floats at once (8 bytes a
+    cell of the columns used); a UTF-8 byte-order mark is dropped; blank rows at the end
+    are ignored."""
     try:
-        with open(path, newline="", encoding="utf-8") as f:
-            rows = list(csv.reader(f))
+        f = open(path, newline="", encoding="utf-8-sig")
     except FileNotFoundError:
         _fail(path, key, "an existing file (no such file)")
-    except (OSError, UnicodeDecodeError) as exc:
-        _fail(path, key, f"a readable text file ({getattr(exc, 'strerror', None) or exc})")
-    while rows and not any(c.strip() for c in rows[-1]):
-        rows.pop()
-    if not rows:
-        _fail(path, key, "a header row of names with units, such as 't [s],lat [deg],...' "
-                         "(the file is empty)")
-    cols = parse_header(path, key, rows[0], required, optional, kinds)
-    n = len(rows) - 1
-    width = len(rows[0])
-    if all(len(row) == width for row in rows):
-        try:
-            # numpy converts a well-formed file 10x faster than the loop below, which is
-            # there to name the line and column of what it cannot read
-            data = np.array(rows[1:], dtype=float).reshape(n, width)
-            return {name: data[:, i] * factor for name, (i, factor) in cols.items()}
-        except ValueError:
-            pass
-    out = {name: np.empty(n) for name in cols}
-    for r, row in enumerate(rows[1:]):
+    except OSError as exc:
+        _fail(path, key, f"a readable text file ({exc.strerror or exc})")
+    try:
+        with f:
+            return _csv_blocks(path, key, csv.reader(f), required, optional, kinds)
+    except UnicodeDecodeError as exc:
+        _fail(path, key, f"a readable text file ({exc})")
+    except OSError as exc:
+        _fail(path, key, f"a readable text file ({exc.strerror or exc})")
+
+
+def _csv_blocks(path, key, reader, required, optional, kinds):
+    header = next(reader, None)
+    blank = None                      # the line of the first blank row not yet followed
+    if header is not None and not any(c.strip() for c in header):
+        blank = 1
+    rows, blocks, cols, width, last = [], [], None, 0, 1
+    for line, row in enumerate(reader, start=2):
+        if not any(c.strip() for c in row):
+            blank = blank or line
+            continue
+        if cols is None:
+            if blank is not None or header is None:
+                break                 # parse_header below names what is wrong
+            cols = parse_header(path, key, header, required, optional, kinds)
+            width = len(header)
+        if blank is not None:
+            _fail(path, key, f"{width} cells on every row; line {blank} has 0")
         if len(row) != width:
-            _fail(path, key, f"{width} cells on every row; line {r + 2} has {len(row)}")
-        for name, (i, factor) in cols.items():
+            _fail(path, key, f"{width} cells on every row; line {line} has {len(row)}")
+        rows.append(row)
+        last = line
+        if len(rows) == BLOCK_ROWS:
+            blocks.append(_floats(path, key, header, rows, cols, last - len(rows) + 1))
+            rows = []
+    if cols is None:
+        if header is None or (blank == 1 and not rows):
+            _fail(path, key, "a header row of names with units, such as 't [s],lat [deg],...' "
+                             "(the file is empty)")
+        cols = parse_header(path, key, header, required, optional, kinds)
+    if rows:
+        blocks.append(_floats(path, key, header, rows, cols, last - len(rows) + 1))
+    data = np.concatenate(blocks) if blocks else np.empty((0, len(cols)))
+    del blocks                        # a copy less at the peak
+    return {name: data[:, j] * factor for j, (name, (_, factor)) in enumerate(cols.items())}
+
+
+def _floats(path, key, header, rows, cols, first_line):
+    """(len(rows), len(cols)) floats of the columns ``cols`` of text ``rows`` (the first on
+    line ``first_line``); the line and column of a cell that is not a number."""
+    idx = [i for i, _ in cols.values()]
+    try:
+        # numpy converts a well-formed block 10x faster than the loop below, which is
+        # there to name the line and column of what it cannot read
+        return np.array(rows, dtype=float)[:, idx]
+    except ValueError:
+        pass
+    out = np.empty((len(rows), len(idx)))
+    for r, row in enumerate(rows):            # a text column the log does not use, or
+        for j, i in enumerate(idx):           # the cell numpy could not read
             try:
-                out[name][r] = float(row[i]) * factor
+                out[r, j] = float(row[i])
             except ValueError:
-                _fail(path, key, f"numbers; line {r + 2}, column '{rows[0][i].strip()}' is "
-                                 f"'{row[i].strip()}'")
+                _fail(path, key, f"numbers; line {first_line + r}, column '{header[i].strip()}' "
+                                 f"is '{row[i].strip()}'")
     return out
 
 

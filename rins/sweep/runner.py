@@ -31,6 +31,7 @@ import signal
 import numpy as np
 
 CONNECT_TIMEOUT = 4.0       # s: connecting to a Dask scheduler (refused or silent)
+WORKER_TIMEOUT = 10.0       # s: for the scheduler to have one live worker
 #: summary columns of a run, with their shape per run and unit
 ROW_COLUMNS = {"final_horizontal": ((), "m"), "peak_horizontal": ((), "m"),
                "final_phi": ((3,), "rad"), "final_dv": ((3,), "m/s"),
@@ -228,11 +229,21 @@ def connect(scheduler):
         # the Client's own timeout covers the TCP connect, not a peer that accepts and
         # never answers: the scheduler's identity is asked first, with a deadline
         asyncio.run(asyncio.wait_for(_identity(scheduler), CONNECT_TIMEOUT))
-        return Client(scheduler, timeout=CONNECT_TIMEOUT, set_as_default=False)
-    except (OSError, TimeoutError, asyncio.TimeoutError, ValueError, TypeError) as exc:
+        client = Client(scheduler, timeout=CONNECT_TIMEOUT, set_as_default=False)
+    except (OSError, TimeoutError, asyncio.TimeoutError, ValueError, TypeError,
+            MemoryError, OverflowError) as exc:     # a peer that answers junk, too
         reason = " ".join(str(exc).split())[:200]
         raise ValueError(f"--scheduler: cannot reach '{scheduler}' within "
                          f"{CONNECT_TIMEOUT:g} s ({reason or type(exc).__name__})") from None
+    try:
+        # a scheduler without a live worker would hold every run forever, without a word
+        client.wait_for_workers(1, timeout=WORKER_TIMEOUT)
+    except (OSError, TimeoutError, asyncio.TimeoutError) as exc:
+        client.close()
+        raise ValueError(f"--scheduler: '{scheduler}' has no live worker within "
+                         f"{WORKER_TIMEOUT:g} s; start one (dask worker {scheduler}) or give "
+                         "--workers N for local processes") from None
+    return client
 
 
 async def _identity(scheduler):

@@ -76,6 +76,22 @@ def test_a_dask_local_cluster_gives_the_same_bits(grid_sweeps):
     assert out.read_bytes() == outs["one"].read_bytes()
 
 
+def test_a_cluster_without_a_live_worker_is_one_line(tmp_path, capsys, monkeypatch):
+    # before, the sweep waited forever for a worker, with no word
+    distributed = pytest.importorskip("distributed")
+    from rins.sweep import runner
+    from tests.helpers import refused
+    from tests.sweep.helpers import write
+    monkeypatch.setattr(runner, "WORKER_TIMEOUT", 2.0)
+    sc = write(tmp_path, "{runs: 2}")
+    with distributed.LocalCluster(n_workers=0, processes=True, host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        seconds = refused(["sweep", sc, "-o", tmp_path / "o.h5", "-q", "--scheduler",
+                           cluster.scheduler_address], capsys, "no live worker within 2 s")
+    assert seconds < 20                       # a bound against a hang, not a speed figure
+    assert sorted(p.name for p in tmp_path.iterdir()) == [sc.name]
+
+
 def _journal_runs(out):
     d = out.parent / (out.name + ".partial")
     return len(list(d.glob("run-*.npz"))) if d.exists() else 0

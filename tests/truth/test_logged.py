@@ -206,6 +206,27 @@ def _rows(n=20, dt=0.1):
     return [[k * dt, 30.0 + 1e-6 * k * dt, 108.0, 0.0, 10.0, 0.0, 0.0] for k in range(n)]
 
 
+def test_a_log_is_read_in_blocks_with_the_same_values_and_line_numbers(tmp_path,
+                                                                     monkeypatch):
+    # streamed: floats per row, never the text's cells; the block size changes nothing
+    from rins.io import trajectory_file as tf
+    rows = _rows(40)
+    whole = read_trajectory(_csv(tmp_path, HEADER, rows, "a.csv"))
+    monkeypatch.setattr(tf, "BLOCK_ROWS", 7)
+    blocked = read_trajectory(_csv(tmp_path, HEADER, rows, "b.csv"))
+    for name in ("t", "dlat", "dlon", "h", "heading", "pitch", "roll"):
+        assert np.array_equal(getattr(whole, name), getattr(blocked, name)), name
+    bad = rows[:30] + [[3.0, "x", 108, 0, 10, 0, 0]] + rows[31:]
+    with pytest.raises(ScenarioError, match="line 32, column 'lat \\[deg\\]' is 'x'"):
+        read_trajectory(_csv(tmp_path, HEADER, bad, "c.csv"))
+    with pytest.raises(ScenarioError, match="line 12 has 0"):      # a blank row inside
+        read_trajectory(_csv(tmp_path, HEADER, rows[:10] + [[]] + rows[10:], "d.csv"))
+    # blank rows at the end are no rows; a byte-order mark is no part of the header
+    p = _csv(tmp_path, HEADER, rows + [[], []], "e.csv")
+    p.write_bytes(b"\xef\xbb\xbf" + p.read_bytes())
+    assert np.array_equal(read_trajectory(p).h, whole.h)
+
+
 @pytest.mark.parametrize("header, rows, match", [
     (HEADER.replace("lat [deg]", "lat"), _rows(), "a unit for column 'lat'"),
     (HEADER.replace("lat [deg]", "latitude [deg]"), _rows(), "column 2 is 'latitude"),
