@@ -238,7 +238,7 @@ def connect(scheduler):
     try:
         # a scheduler without a live worker would hold every run forever, without a word
         client.wait_for_workers(1, timeout=WORKER_TIMEOUT)
-    except (OSError, TimeoutError, asyncio.TimeoutError) as exc:
+    except (OSError, TimeoutError, asyncio.TimeoutError):
         client.close()
         raise ValueError(f"--scheduler: '{scheduler}' has no live worker within "
                          f"{WORKER_TIMEOUT:g} s; start one (dask worker {scheduler}) or give "
