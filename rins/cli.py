@@ -44,6 +44,7 @@ def main(argv=None, *, command=False):
     ``_import_pint`` says."""
     # the handlers first: a signal during start-up (imports, loading the numba cache)
     # ends the program with one line as well
+    stdout, sys.stdout = sys.stdout, _Stdout(sys.stdout)
     with SignalGuard(at_exit="ignore") as guard:
         try:
             if command:
@@ -54,17 +55,20 @@ def main(argv=None, *, command=False):
         except Interrupted as e:
             print(f"rins: interrupted ({e.name}); no output written", file=sys.stderr)
             return e.exit_status
-        except BrokenPipeError:          # output piped into e.g. head
-            _drop_stdout()
-            return 0
         except OSError as e:
-            if e.errno is None or e.filename is not None:
-                raise
-            _drop_stdout()               # printing the report failed (e.g. /dev/full)
+            if not sys.stdout.failed:
+                # an input or output file the command did not turn into its own line
+                where = f" ('{e.filename}')" if e.filename else ""
+                print(f"rins: error: {e.strerror or e}{where}", file=sys.stderr)
+                return EXIT_FAIL
+            _drop_stdout()
+            if isinstance(e, BrokenPipeError):      # output piped into e.g. head
+                return 0
+            # printing the report failed (e.g. /dev/full)
             print(f"rins: error: cannot write to standard output: {e.strerror}",
                   file=sys.stderr)
             return EXIT_FAIL
-        except Exception:                # after the OSError clause: it re-raises
+        except Exception:
             if guard.received is None:
                 raise
             # the signal's exception was turned into another on its way (numpy's import
@@ -72,6 +76,34 @@ def main(argv=None, *, command=False):
             e = Interrupted(guard.received)
             print(f"rins: interrupted ({e.name}); no output written", file=sys.stderr)
             return e.exit_status
+        finally:
+            sys.stdout = stdout
+
+
+class _Stdout:
+    """``sys.stdout`` noting whether a write or flush of it failed: only then is an
+    OSError standard output's (a full /dev/full, a closed pipe), not a file's."""
+
+    def __init__(self, stream):
+        self._stream = stream
+        self.failed = False
+
+    def write(self, text):
+        try:
+            return self._stream.write(text)
+        except OSError:
+            self.failed = True
+            raise
+
+    def flush(self):
+        try:
+            return self._stream.flush()
+        except OSError:
+            self.failed = True
+            raise
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
 
 
 def _drop_stdout():

@@ -115,3 +115,17 @@ def test_allan_keeps_an_existing_figure_without_force(tmp_path, monkeypatch, cap
     assert (tmp_path / "a.png").read_bytes() == b"keep"
     _refused(["allan", str(s), "--set", "duration=60 s", "-o", "a.txt"], capsys,
              "expected a file ending in .png")
+
+
+def test_an_io_error_of_a_file_is_not_blamed_on_standard_output(monkeypatch, capsys):
+    # every errno OSError was reported as standard output's
+    import errno
+    from rins.cli import main
+    from rins.commands import theory
+
+    def failing(args):
+        raise OSError(errno.EIO, "Input/output error")    # no file name: h5py's way
+    monkeypatch.setattr(theory, "main", failing)
+    assert main(["theory", str(ROTATING)]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Input/output error" in err and "standard output" not in err
