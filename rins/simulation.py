@@ -15,7 +15,6 @@ import numpy as np
 
 from . import earth as _earth
 from .aiding import streams as aiding_streams
-from .core.fused import FUSED_BLOCK, fused_chunk
 from .core.strapdown import STATE_SIZE, VERTICAL_MODES, mechanize
 from .core.strapdown_nsample import mechanize_nsample
 from .nav.coning import FAMILIES
@@ -133,13 +132,9 @@ def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, rea
     truth.configure(threads=threads, read_ahead=read_ahead)
     sensors = SensorModel(sc.imu, dt, sc.seed)
     baro = BaroFeed(sc, truth, earth) if sc.navigation.vertical == "baro" else None
-    vertical = VERTICAL_MODES[sc.navigation.vertical if baro is None else "free"]
     ref = np.array([sc.site.latitude, sc.site.longitude, sc.site.height])
     nav_cfg = sc.navigation
     nsub = nav_cfg.samples
-    general = nav_cfg.algorithm != "previous_sample" or nav_cfg.midpoint
-    fast = (truth.closed_form is not None and not general and imu_sink is None
-            and baro is None)
     compensate = nav_cfg.lever_arm_compensation
 
     truth0 = truth.states(np.zeros(1))
@@ -149,9 +144,8 @@ def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, rea
 
     m = max(nsub, min(int(chunk_size), n_steps))
     m -= m % nsub                     # updates never straddle a chunk
-    mb = 1 if fast else m
-    th, dv = np.empty((mb, 3)), np.empty((mb, 3))
-    mth, mdv = np.empty((mb, 3)), np.empty((mb, 3))
+    th, dv = np.empty((m, 3)), np.empty((m, 3))
+    mth, mdv = np.empty((m, 3)), np.empty((m, 3))
     # sample 0, (-dt, 0], only primes the two-sample algorithms
     truth.increments(0, th[:1], dv[:1])
     sensors.corrupt(th[:1], dv[:1], mth[:1], mdv[:1])
@@ -161,7 +155,6 @@ def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, rea
     if imu_sink is not None:        # as every later sample: after the compensation
         imu_sink(0, th[:1], dv[:1], mth[:1], mdv[:1])
     nav = Navigator(sc, earth, ref, state, mth[0], mdv[0], baro)
-    prev = nav.prev
     out = np.empty((m // every + 1, STATE_SIZE))
     post.reserve(out.shape[0])
     post.add(state[None])
@@ -172,30 +165,19 @@ def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, rea
                desc=sc.name, leave=False)
     t_run = time.perf_counter()
     k = 1
-    if fast:
-        imu = truth.closed_form
-        wth, wdv = np.empty((FUSED_BLOCK, 3)), np.empty((FUSED_BLOCK, 3))
-        wmth, wmdv = np.empty((FUSED_BLOCK, 3)), np.empty((FUSED_BLOCK, 3))
     while k <= n_steps:
         c = min(m, n_steps - k + 1)
-        if fast:
-            r = fused_chunk(k, c, dt, imu.alpha0, imu.omega_c, imu.w_b, imu.f_b, sensors.is_ideal,
-                            sensors.K_g, sensors.eps, sensors.K_a, sensors.nabla,
-                            sensors.stochastic, sensors.P, sensors.S, sensors.G, sensors.rng,
-                            sensors.flags,
-                            earth, ref, vertical, state, prev, every, out, wth, wdv, wmth, wmdv)
-        else:
-            truth.increments(k, th[:c], dv[:c])
-            sensors.corrupt(th[:c], dv[:c], mth[:c], mdv[:c])
-            if compensate:
-                lever = truth.lever_arm_increments(k, c)
-                if lever is not None:
-                    # the navigation computer removes the table-motion acceleration it
-                    # knows from the lever arm and the commanded table motion
-                    mdv[:c] -= lever
-            if imu_sink is not None:
-                imu_sink(k, th[:c], dv[:c], mth[:c], mdv[:c])
-            r = nav.run(mth[:c], mdv[:c], k, out)
+        truth.increments(k, th[:c], dv[:c])
+        sensors.corrupt(th[:c], dv[:c], mth[:c], mdv[:c])
+        if compensate:
+            lever = truth.lever_arm_increments(k, c)
+            if lever is not None:
+                # the navigation computer removes the table-motion acceleration it
+                # knows from the lever arm and the commanded table motion
+                mdv[:c] -= lever
+        if imu_sink is not None:
+            imu_sink(k, th[:c], dv[:c], mth[:c], mdv[:c])
+        r = nav.run(mth[:c], mdv[:c], k, out)
         post.add(out[:r])
         k += c
         bar.update(c)

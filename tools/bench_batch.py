@@ -1,5 +1,5 @@
 """The batch section of ``python -m tools.bench``: the batched Monte Carlo kernel
-(``rins.montecarlo.simulate_batch``) beside the single-trajectory fused kernel.
+(``rins.montecarlo.simulate_batch``) beside the single-trajectory kernels.
 
     .venv/bin/python -m tools.bench --skip kernel,e2e,peer,generation,run,dataset,sensors,checks
     .venv/bin/python -m tools.bench_batch            # this section alone
@@ -7,7 +7,7 @@
 ns per trajectory-step of the full-rate loop (increments, sensor errors, mechanization;
 without the output-rate error post-processing), 10 min of the static rotating paper
 scenario at 100 Hz, K = 256 trajectories, best of 3; the single-trajectory figure is
-``simulate``'s fused static path on one thread (``timing['full_rate']``).
+``simulate``'s static path on one thread (``timing['full_rate']``).
 Targets (issue 13): below 10 ns without noise and below 20 ns with noise on 2 cores.
 
 Measured on this 2-core machine (load average 1.1; nav_stage in six loops), single /

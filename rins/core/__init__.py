@@ -10,7 +10,7 @@ arrays they are given, so that runs stream in chunks of any size with the same r
 The constant layout tables they read (column indices such as ``SEG_*``, ``PR_*``,
 ``STATE_SIZE``) are defined beside them. The measured speed choices stay with their
 comments: the spelled-out Earth terms of the strapdown kernels, the inline tuple helpers,
-the fused static path (``fused``), the channel-major cell kernel of ``chebyshev``.
+the channel-major cell kernel of ``chebyshev``.
 
 The fastmath rule: a kernel that a contracting kernel (``fastmath={"contract"}``) calls,
 directly or through inlined helpers, says its own ``fastmath`` (``False`` where it should
@@ -25,6 +25,5 @@ f^b of a moving vehicle), ``gimbal`` (turntable angles and the IMU point rates),
 ``static_imu`` (closed-form increments), ``chebyshev`` (the integrator's kernels),
 ``sensors`` (Eq. (10) and the stochastic terms on increments), ``random`` (xoshiro256++
 streams and the ziggurat normal), ``strapdown`` and ``strapdown_nsample`` (the
-mechanizations), ``fused`` (the static-base chunk: increments, errors, mechanization),
-``batch`` (K static-base trajectories at once: counter-based noise, vectorised mechanization).
+mechanizations), ``batch`` (K static-base trajectories at once: counter-based noise, vectorised mechanization).
 """

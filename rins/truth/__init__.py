@@ -41,7 +41,8 @@ class Vehicle(Protocol):
 class Truth(Protocol):
     """What ``rins.simulation.simulate`` needs of a truth generator."""
 
-    #: a ``StaticRotatingIMU`` when the fused closed-form kernel applies, else None
+    #: a ``StaticRotatingIMU`` when the closed form applies (the batched Monte Carlo
+    #: kernel takes its parameters), else None
     closed_form: Optional[object]
     #: the vehicle (a ``Vehicle``) whose motion the IMU feels
     vehicle: Vehicle

@@ -49,7 +49,7 @@ class ClosedFormTruth:
 
     vehicle: a ``StaticVehicle``; alpha0 [rad] the table angle at t = 0, omega_c [rad/s]
     its rate; dt [s]. ``closed_form`` is the ``StaticRotatingIMU`` whose parameters the
-    fused kernel of ``rins.core.fused`` takes."""
+    batched kernel of ``rins.montecarlo`` takes."""
 
     def __init__(self, vehicle, alpha0, omega_c, dt):
         self.vehicle = vehicle
