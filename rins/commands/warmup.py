@@ -1,6 +1,6 @@
-"""Cold start of a moving run: the kernels it needs beyond its vehicle's kinematics,
-compiled by a helper process while the run compiles the kinematics, both into the one
-numba cache.
+"""Cold start of a run: the kernels it needs beyond its vehicle's kinematics (a static
+run: beyond its increments and sensors), compiled by a helper process while the run
+compiles the kinematics, both into the one numba cache.
 
 Measured (``python -m tools.cold_start``: the ship voyage, 60 s, an empty cache): the
 run spends ~85 % of its cold start in numba's compiler, which is Python code under a
@@ -17,10 +17,14 @@ Where they meet, two pipes keep them from compiling one kernel twice: the helper
 which kernel it has begun and ended, the run waits for one the helper is compiling
 (``_AwaitingCache``) and claims those it compiles, and the helper stops at a claimed one.
 
-``start(sc)`` starts it only when it can help: a moving vehicle, two cores or more, and the
-mechanization not yet in the cache (a warm start starts nothing); ``rins run`` asks for it
-(``simulate`` itself starts nothing; a sweep's one-thread workers have the other cores
-busy). On Linux the helper is forked (it starts compiling at
+``start(sc)`` starts it only when it can help: two cores or more and the mechanization not
+yet in the cache (a warm start starts nothing); ``rins run`` asks for it (``simulate``
+itself starts nothing; a sweep's one-thread workers have the other cores busy). A static
+run on the closed form compiles its increments and sensor errors (1.2 s) while the helper
+compiles the mechanization (2.5 s; ``python -m tools.cold_start
+scenarios/paper-3.1-rotating.yaml --set duration="1 h" --baseline DIR``, alternating, load
+4.3: 3.3-5.4 s, median 4.1, without the helper, 3.0-4.1 s, median 3.7, with it). On Linux
+the helper is forked (it starts compiling at
 once; the run's objects frozen out of the garbage collector meanwhile, so that neither
 process copies the pages a collection would write), elsewhere a new interpreter given
 the scenario's text (without the pipes). ``stop`` ends it when the run has its kernels.
@@ -47,10 +51,35 @@ def _cached(dispatcher):
     return path is None or os.path.exists(path)
 
 
+def numba_target():
+    """Load numba's CPU target (its typing and lowering registries) now, without the probe
+    for scipy's BLAS. numba loads the target at the first call of a kernel, cached or not,
+    and its ``numba.np.arraymath`` then imports ``scipy.linalg.cython_blas`` (0.2-0.3 s:
+    scipy.linalg, scipy._lib, numpy.f2py) only to set ``_HAVE_BLAS``, which chooses the
+    inner product of ``np.cov`` and ``np.corrcoef`` in a kernel (rins's kernels call
+    neither). Hidden for that one import, the probe fails and the loop is chosen; BLAS
+    itself stays importable (``np.dot`` in a kernel imports it when it is typed).
+    Nothing is hidden when scipy.linalg or the target is loaded already. ``start`` calls
+    it, before any fork: the helper inherits the target instead of loading its own."""
+    if "numba.np.arraymath" in sys.modules:
+        return
+    from numba.core.registry import cpu_target
+    hide = "scipy.linalg" not in sys.modules
+    if hide:
+        sys.modules["scipy.linalg.cython_blas"] = None
+    try:
+        cpu_target.target_context.refresh()
+    finally:
+        if hide and sys.modules.get("scipy.linalg.cython_blas", 0) is None:
+            del sys.modules["scipy.linalg.cython_blas"]
+
+
 def start(sc):
     """The helper process for scenario ``sc`` (an object with ``poll``, ``terminate``,
-    ``wait`` and ``kill``, for ``stop``), or None."""
-    if not sc.trajectory.moving or (os.cpu_count() or 1) < 2 or _cached(_mechanization(sc)):
+    ``wait`` and ``kill``, for ``stop``), or None; numba's target loaded first
+    (``numba_target``)."""
+    numba_target()
+    if (os.cpu_count() or 1) < 2 or _cached(_mechanization(sc)):
         return None
     if sys.platform.startswith("linux"):
         return _fork(sc)
@@ -330,7 +359,10 @@ def generator_signatures(sc):
     ``rins.numerics.chebyshev`` pass (contiguous float64 and int64 arrays, the constant
     tables read-only); tests/test_warmup.py checks that a run after ``warm`` compiles
     none of these. A moving vehicle of segments adds its point rates and its states
-    (a logged trajectory has kernels of its own, which the run compiles)."""
+    (a logged trajectory has kernels of its own, which the run compiles). The closed form
+    of a static run (``rins.simulation.build_truth``) has none of them."""
+    if sc.turntable.closed_form and not sc.trajectory.moving:
+        return []
     from numba import types as nt
 
     from ..core.body_rates import body_rates

@@ -1,6 +1,7 @@
-"""rins.commands.warmup: the helper that compiles a moving run's vehicle-independent
-kernels on a cold cache. It starts only when it can help, compiles with the run's own argument types (so
-the run finds its kernels in the cache), and leaves every result's bits as they were."""
+"""rins.commands.warmup: the helper that compiles a run's vehicle-independent kernels (a
+static run's mechanization) on a cold cache. It starts only when it can help, compiles
+with the run's own argument types (so the run finds its kernels in the cache), and leaves
+every result's bits as they were."""
 import gc
 import json
 import os
@@ -19,16 +20,16 @@ from tests.helpers import ROOT, SCENARIOS
 SHIP = SCENARIOS / "ship-dual-axis.yaml"
 
 
-def test_nothing_is_started_for_a_static_run_or_a_warm_cache():
+def test_nothing_is_started_for_a_warm_cache():
     static = rins.load_scenario(SCENARIOS / "paper-3.1-rotating.yaml", ["duration=60 s"])
-    assert warmup.start(static) is None
     ship = rins.load_scenario(SHIP, ["duration=10 s"])
-    warmup.warm(ship)                       # in this process: compiled or loaded, cached
-    kernel = warmup._mechanization(ship)
-    # the cache's index file, which start() looks for, is where numba keeps it
-    assert os.path.exists(kernel._cache._cache_file._index_path)
-    assert warmup._cached(kernel)
-    assert warmup.start(ship) is None
+    for sc in (static, ship):
+        warmup.warm(sc)                     # in this process: compiled or loaded, cached
+        kernel = warmup._mechanization(sc)
+        # the cache's index file, which start() looks for, is where numba keeps it
+        assert os.path.exists(kernel._cache._cache_file._index_path)
+        assert warmup._cached(kernel)
+        assert warmup.start(sc) is None
     warmup.stop(None)
 
 
@@ -74,6 +75,60 @@ def test_after_the_helper_the_run_compiles_only_its_vehicle_integration(tmp_path
     assert "integrate_nodes" in compiled          # the cache was cold for what the helper left
     assert not compiled & helper, compiled & helper
     assert len(helper) == 10             # nine generator kernels and the mechanization
+
+
+def test_a_static_run_after_the_helper_compiles_only_its_increments(tmp_path):
+    # the closed form of a static run: the helper compiles the mechanization and the
+    # sensor errors and none of the general generator's kernels (the run has no use for
+    # them); the run then compiles its increments alone
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    paper = SCENARIOS / "paper-3.1-rotating.yaml"
+    static = rins.load_scenario(paper, ["duration=10 s"])
+    assert warmup.generator_signatures(static) == []
+    chebyshev = rins.load_scenario(paper, ["duration=10 s", "turntable.scheme=reversing"])
+    assert warmup.generator_signatures(chebyshev)       # a static vehicle, general truth
+    subprocess.run([sys.executable, "-m", "rins.commands.warmup"], input=static.text, env=env,
+                   cwd=ROOT, capture_output=True, text=True, check=True)
+    r = subprocess.run([sys.executable, "-c", _RUN_AFTER_HELPER, str(paper)], env=env,
+                       cwd=ROOT, capture_output=True, text=True, check=True)
+    assert set(json.loads(r.stdout)) == {"static_rotating_increments"}
+
+
+def test_a_static_run_on_a_cold_cache_starts_the_helper(tmp_path, monkeypatch):
+    forked = []
+    monkeypatch.setattr(warmup, "_fork", lambda sc: forked.append(sc) or "helper")
+    monkeypatch.setattr(warmup, "_cached", lambda kernel: False)
+    monkeypatch.setattr(os, "cpu_count", lambda: 2)
+    static = rins.load_scenario(SCENARIOS / "paper-3.1-rotating.yaml", ["duration=60 s"])
+    if sys.platform.startswith("linux"):
+        assert warmup.start(static) == "helper" and forked == [static]
+
+
+_TARGET = """
+import sys
+import numpy as np
+from numba import njit
+from rins.commands import warmup
+warmup.numba_target()
+print("scipy.linalg" in sys.modules, "scipy.linalg.cython_blas" in sys.modules)
+
+
+@njit
+def dot(a, b):
+    return np.dot(a, b)
+
+
+print(dot(np.arange(3.0), np.arange(3.0)), "scipy.linalg" in sys.modules)
+"""
+
+
+def test_numba_target_loads_without_scipy_and_leaves_blas_importable(tmp_path):
+    # the target's registries without scipy's BLAS probe (0.2-0.3 s of every start), and
+    # BLAS still there for a kernel that types np.dot afterwards
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    r = subprocess.run([sys.executable, "-c", _TARGET], env=env, cwd=ROOT,
+                       capture_output=True, text=True, check=True)
+    assert r.stdout.split() == ["False", "False", "5.0", "True"], r.stdout
 
 
 @pytest.mark.slow
