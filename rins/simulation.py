@@ -22,6 +22,7 @@ from .nav.error_series import navigation_errors
 from .nav.state import initial_state, new_hist
 from .rotations import euler_from_quat, quat_conj, quat_multiply
 from .sensors import SensorModel
+from .stages import FullRate
 from .truth.closed_form import ClosedFormTruth
 from .truth.general import ChebyshevTruth
 from .truth.turntable import from_config
@@ -144,48 +145,52 @@ def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, rea
 
     m = max(nsub, min(int(chunk_size), n_steps))
     m -= m % nsub                     # updates never straddle a chunk
-    th, dv = np.empty((m, 3)), np.empty((m, 3))
-    mth, mdv = np.empty((m, 3)), np.empty((m, 3))
+    loop = FullRate(m, m // every + 1, threaded=threads > 1)
+    th, dv, mth, mdv = (a[:1] for a in loop.slots[0].arrays)
     # sample 0, (-dt, 0], only primes the two-sample algorithms
-    truth.increments(0, th[:1], dv[:1])
-    sensors.corrupt(th[:1], dv[:1], mth[:1], mdv[:1])
+    truth.increments(0, th, dv)
+    sensors.corrupt(th, dv, mth, mdv)
     lever0 = truth.lever_arm_increments(0, 1) if compensate else None
     if lever0 is not None:
-        mdv[:1] -= lever0
+        mdv -= lever0
     if imu_sink is not None:        # as every later sample: after the compensation
-        imu_sink(0, th[:1], dv[:1], mth[:1], mdv[:1])
-    nav = Navigator(sc, earth, ref, state, mth[0], mdv[0], baro)
-    out = np.empty((m // every + 1, STATE_SIZE))
-    post.reserve(out.shape[0])
+        imu_sink(0, th, dv, mth, mdv)
+    nav = Navigator(sc, earth, ref, state, mth[0].copy(), mdv[0].copy(), baro)
+    post.reserve(loop.slots[0].out.shape[0])
     post.add(state[None])
     timing["setup"] = time.perf_counter() - t_start
 
-    from tqdm import tqdm
-    bar = tqdm(total=n_steps, unit="sample", unit_scale=True, disable=not progress,
-               desc=sc.name, leave=False)
-    t_run = time.perf_counter()
-    k = 1
-    while k <= n_steps:
-        c = min(m, n_steps - k + 1)
-        truth.increments(k, th[:c], dv[:c])
-        sensors.corrupt(th[:c], dv[:c], mth[:c], mdv[:c])
+    def measure(k, c, th, dv, mth, mdv):
+        """The measured increments of samples k .. k + c - 1 into mth, mdv."""
+        truth.increments(k, th, dv)
+        sensors.corrupt(th, dv, mth, mdv)
         if compensate:
             lever = truth.lever_arm_increments(k, c)
             if lever is not None:
                 # the navigation computer removes the table-motion acceleration it
                 # knows from the lever arm and the commanded table motion
-                mdv[:c] -= lever
+                mdv -= lever
+
+    def output(slot):
+        """A navigated chunk: its increments to the IMU sink, its rows to the post."""
         if imu_sink is not None:
-            imu_sink(k, th[:c], dv[:c], mth[:c], mdv[:c])
-        r = nav.run(mth[:c], mdv[:c], k, out)
-        post.add(out[:r])
-        k += c
-        bar.update(c)
+            imu_sink(slot.k, *(a[:slot.c] for a in slot.arrays))
+        post.add(slot.out[:slot.rows])
+        bar.update(slot.c)
+
+    from tqdm import tqdm
+    bar = tqdm(total=n_steps, unit="sample", unit_scale=True, disable=not progress,
+               desc=sc.name, leave=False)
+    t_run = time.perf_counter()
+    loop.run(n_steps, measure, nav.run, output)
     bar.close()
 
     post.finish()
-    # the full-rate loop's own time, without the output blocks done within it
+    # the full-rate loop's own time, without the output blocks done within it (with
+    # threads: the time the caller waited for the full-rate stages); the stages' own
+    # seconds of work beside it
     timing["full_rate"] = time.perf_counter() - t_run - post.seconds - post.sink_seconds
+    timing["measurement"], timing["navigation"] = loop.seconds
     timing["errors"] = post.seconds
     if sink is not None:
         timing["output"] = post.sink_seconds

@@ -1,5 +1,7 @@
-"""Determinism, chunk independence, dataset layout and the command line."""
+"""Determinism, chunk independence, threads, dataset layout and the command line."""
 import hashlib
+import threading
+import time
 
 import h5py
 import numpy as np
@@ -8,6 +10,7 @@ import pytest
 from rins.dataset import read_dataset
 from rins.config.scenario import load_scenario
 from rins.simulation import simulate
+from rins.stages import FullRate
 
 from tests.helpers import SCENARIOS
 
@@ -57,6 +60,86 @@ def test_moving_run_does_not_depend_on_threads_or_read_ahead():
         scale = np.abs(ref.error[g]).max()
         assert scale > 0, g
         assert np.abs(one.error[g] - ref.error[g]).max() <= 1e-9 * scale, g
+
+
+def test_a_threaded_run_gives_the_bits_of_a_run_in_one_thread():
+    # threads=2: the chunks measured and navigated in threads of their own beside the
+    # output (rins.stages.FullRate); threads=1: one after the other. The closed
+    # form does not use the threads itself, so the two must agree bit for bit, with
+    # every stochastic term on
+    sc = load_scenario(SCENARIOS / "paper-3.1-rotating.yaml", NOISY + [
+        "duration=5 min", "imu.gyro.bias_instability=0.01 deg/h",
+        "imu.accel.bias_random_walk=10 ug/sqrt(h)", "imu.gyro.quantization=1e-7 rad"])
+    runs = []
+    for threads in (1, 2):
+        got = []
+        res = simulate(sc, chunk_size=4000, threads=threads, read_ahead=False,
+                       imu_sink=lambda k, *a: got.append([k] + [x.copy() for x in a]))
+        runs.append((res, got))
+    (a, ga), (b, gb) = runs
+    for g in ("phi", "dv", "dlat", "dlon", "dh", "euler", "horizontal"):
+        assert a.error[g].tobytes() == b.error[g].tobytes(), g
+    assert a.nav["q_s_n"].tobytes() == b.nav["q_s_n"].tobytes()
+    assert [x[0] for x in ga] == [x[0] for x in gb] == [0] + list(range(1, 30001, 4000))
+    for x, y in zip(ga, gb):
+        assert all(np.array_equal(p, q) for p, q in zip(x[1:], y[1:]))
+
+
+def _stage_threads():
+    return [t for t in threading.enumerate() if t.name in ("rins-measuring", "rins-navigating")]
+
+
+@pytest.mark.parametrize("threaded", [False, True])
+def test_the_full_rate_stages_take_the_chunks_in_order(threaded):
+    # each chunk in its own buffers while in flight: navigate sees what measure wrote
+    # into the chunk's own buffers, output the rows navigate wrote, in the order of the
+    # chunks, however far measure runs ahead (output is slow here)
+    loop = FullRate(7, 2, threaded)
+    seen = []
+
+    def measure(k, c, th, dv, mth, mdv):
+        mth[:] = k
+        mdv[:] = c
+
+    def navigate(mth, mdv, k, out):
+        assert (mth == k).all() and mth.shape[0] == mdv[0, 0]
+        out[0] = k
+        return 1
+
+    def output(slot):
+        time.sleep(0.01)
+        seen.append((slot.k, slot.c, slot.out[0, 0]))
+
+    loop.run(30, measure, navigate, output)
+    assert seen == [(1, 7, 1), (8, 7, 8), (15, 7, 15), (22, 7, 22), (29, 2, 29)]
+    assert loop.seconds[0] > 0 and loop.seconds[1] > 0
+    assert _stage_threads() == []
+
+
+@pytest.mark.parametrize("where", ["measure", "navigate", "output"])
+def test_an_exception_of_a_stage_is_raised_in_the_caller_and_the_stages_end(where):
+    loop = FullRate(10, 2, threaded=True)
+    done = []
+
+    def fail_at(stage, k):
+        if stage == where and k == 21:
+            raise OSError(28, "No space left on device")
+
+    def measure(k, c, *arrays):
+        fail_at("measure", k)
+
+    def navigate(mth, mdv, k, out):
+        fail_at("navigate", k)
+        return 0
+
+    def output(slot):
+        fail_at("output", slot.k)
+        done.append(slot.k)
+
+    with pytest.raises(OSError, match="No space"):
+        loop.run(1000, measure, navigate, output)
+    assert done == [1, 11]                      # nothing output after the failed chunk
+    assert _stage_threads() == []
 
 
 def test_noise_has_the_configured_density():

@@ -30,8 +30,9 @@ from numba import njit
 RESYNC = 256   # samples between exact evaluations of the phase
 
 
-# fastmath given, not left out: see the fastmath rule in rins/core/__init__.py
-@njit(cache=True, error_model="numpy", fastmath=False)
+# fastmath given, not left out: see the fastmath rule in rins/core/__init__.py; nogil: a
+# threaded run measures the next chunk while the caller post-processes (rins.simulation)
+@njit(cache=True, nogil=True, error_model="numpy", fastmath=False)
 def static_rotating_increments(k_first, dt, alpha0, omega_c, w_b, f_b, dtheta, dv):
     """Fill ``dtheta``, ``dv`` (n, 3) with the exact increments of samples k_first..k_first+n-1.
 
