@@ -9,7 +9,9 @@ Prints, measured in this run (the machine is noisy, so ratios are what count):
    mech_run_arrays on the very same arrays, best of 5 interleaved repeats;
 2. end to end: wall time and peak RSS of `rins run scenarios/paper-3.1-rotating.yaml`
    (60 h at 100 Hz, 1 Hz errors and HDF5, warm numba cache) next to the C
-   reference's fused 60 h run (`mech fused 21600000 1`);
+   reference's fused 60 h run (`mech fused 21600000 1`), alternating, and where the
+   time goes (start-up, imports, scenario, numba, kernel, errors, output, exit:
+   tools.run_breakdown);
 3. peer: pyins (PyPI python-ins, if installed) integrating the same 1 h increments
    (its own coning/sculling step included), ns/step and final position error,
    beside rins and the C reference on that input;
@@ -122,28 +124,43 @@ def _child_run(cmd):
     return wall, rss_kb / 1024.0
 
 
-def section_end_to_end(exe):
+def section_end_to_end(exe, repeat=3):
+    """2. The 60 h paper run end to end against the C reference's fused 60 h run, the two
+    alternating (like with like on a machine whose speed drifts); the ratio of the best
+    and the median of the ratios of the pairs; then where the time of the fastest run
+    went (``tools.run_breakdown``, one more run, instrumented)."""
+    from tools.run_breakdown import measure, print_breakdown
     rins = str(ROOT / ".venv" / "bin" / "rins") if (ROOT / ".venv/bin/rins").exists() else "rins"
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "bench.h5"
         cmd = [rins, "run", "scenarios/paper-3.1-rotating.yaml", "-o", str(out), "--force", "-q"]
         _child_run(cmd)                                     # warm the numba cache
-        runs = [_child_run(cmd) for _ in range(3)]
+        runs, tc = [], []
+        for _ in range(repeat):
+            runs.append(_child_run(cmd))
+            if exe is not None:
+                t0 = time.perf_counter()
+                subprocess.run([str(exe), "fused", "21600000", "1"], check=True,
+                               stdout=subprocess.DEVNULL)
+                tc.append(time.perf_counter() - t0)
         size = out.stat().st_size / 2**20
+        detail = measure("scenarios/paper-3.1-rotating.yaml", [], out)
     wall = min(r[0] for r in runs)
     rss = max(r[1] for r in runs)
-    print("\n2. end to end: rins run scenarios/paper-3.1-rotating.yaml (60 h, 100 Hz, 1 Hz output)")
-    print(f"   rins run            {wall:7.2f} s wall (best of 3), peak RSS <= {rss:.0f} MB"
-          f" (target <= 300 MB), HDF5 {size:.0f} MB")
+    print("\n2. end to end: rins run scenarios/paper-3.1-rotating.yaml (60 h, 100 Hz, 1 Hz "
+          f"output), alternating with the C reference, load average {os.getloadavg()[0]:.1f}")
+    print(f"   rins run            {wall:7.2f} s wall (best of {repeat}: "
+          f"{' '.join(f'{r[0]:.2f}' for r in runs)}), peak RSS <= {rss:.0f} MB (target <= 300 MB),"
+          f" HDF5 {size:.0f} MB")
     if exe is not None:
-        tc = []
-        for _ in range(3):
-            t0 = time.perf_counter()
-            subprocess.run([str(exe), "fused", "21600000", "1"], check=True, stdout=subprocess.DEVNULL)
-            tc.append(time.perf_counter() - t0)
         c = min(tc)
-        print(f"   C reference fused   {c:7.2f} s wall (best of 3)")
-        print(f"   ratio rins / C      {wall / c:7.2f}   (target <= 3)")
+        pairs = sorted(r[0] / t for r, t in zip(runs, tc))
+        print(f"   C reference fused   {c:7.2f} s wall (best of {repeat}: "
+              f"{' '.join(f'{t:.2f}' for t in tc)})")
+        print(f"   ratio rins / C      {wall / c:7.2f} of the best, {pairs[len(pairs) // 2]:.2f} "
+              f"the median of the pairs   (target <= 2)")
+    print("   where the time goes (tools.run_breakdown: one more run, instrumented):")
+    print_breakdown([detail], ["seconds"], indent="     ")
 
 
 def _pyins_run(th, dv, veh, dt):

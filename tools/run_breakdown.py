@@ -18,9 +18,11 @@ apart (the command then finds them imported). The stages, in the order of the ru
 * numba start-up: the target's registries (``BaseContext.refresh``, the first call of a
   kernel; it imports numba's implementations, scipy's BLAS among them) and the cached
   kernels loaded from ``NUMBA_CACHE_DIR`` (or compiled, on a cold cache);
-* the rest of ``simulate``'s set-up; the kernel (the full-rate loop, ``timing
-  ["full_rate"]``); the error series (``timing["errors"]``: truth states, navigation and
-  errors per output block); the blocks handed to the writer (``timing["output"]``);
+* the rest of ``simulate``'s set-up; the kernels (the full-rate loop, ``timing
+  ["full_rate"]``: with threads, the time the command's thread waited for them, their
+  own seconds printed beside); the error series (``timing["errors"]``: truth states,
+  navigation and errors per output block); the blocks handed to the writer (``timing
+  ["output"]``);
 * the writer's finish (the last chunks deflated, waiting for its threads) and the
   rename; whatever else the command does (summary, checks); the exit (from the command's
   return to the end of the process, as the parent sees it).
@@ -50,6 +52,7 @@ def _child(report, argv):
     acc = {}
 
     depth = {}
+    events = {}                 # key: [(start, seconds)] of the outermost calls
 
     def timed(owner, name, key):
         """Wrap owner.name to add its seconds to acc[key] (outermost calls only: numba's
@@ -65,6 +68,7 @@ def _child(report, argv):
                 depth[key] -= 1
                 if not depth[key]:
                     acc[key] = acc.get(key, 0.0) + time.monotonic() - t0
+                    events.setdefault(key, []).append((t0, time.monotonic() - t0))
         setattr(owner, name, wrapper)
 
     t0 = time.monotonic()
@@ -86,7 +90,18 @@ def _child(report, argv):
 
     from numba.core import base, caching
     timed(base.BaseContext, "refresh", "refresh")
-    timed(caching.Cache, "load_overload", "cache")
+    inner_load = caching.Cache.load_overload
+
+    def load_overload(self, *a, **kw):
+        # a cached kernel loaded, without the target's refresh that numba does first
+        t0, r0 = time.monotonic(), acc.get("refresh", 0.0)
+        try:
+            return inner_load(self, *a, **kw)
+        finally:
+            own = time.monotonic() - t0 - (acc.get("refresh", 0.0) - r0)
+            acc["cache"] = acc.get("cache", 0.0) + own
+            events.setdefault("cache", []).append((t0, own))
+    caching.Cache.load_overload = load_overload
     timed(rins.config, "load_scenario", "scenario")
     timed(rins.dataset.DatasetWriter, "__enter__", "open")
     timed(rins.dataset.DatasetWriter, "finish", "finish")
@@ -107,12 +122,15 @@ def _child(report, argv):
 
     def simulate(*a, **kw):
         t0 = time.monotonic()
-        acc_before = dict(acc)
         res = inner_simulate(*a, **kw)
         timings.update(res.timing)
         timings["simulate"] = time.monotonic() - t0
-        timings["numba_in_setup"] = sum(acc.get(k, 0.0) - acc_before.get(k, 0.0)
-                                        for k in ("cache",))
+        # numba's start within simulate's set-up, and within its full-rate loop (a kernel
+        # first called there: the mechanization, in a threaded run's own thread)
+        end_setup = t0 + res.timing["setup"]
+        for k in ("refresh", "cache"):
+            timings[k + "_in_setup"] = sum(d for t, d in events.get(k, []) if t0 <= t < end_setup)
+            timings[k + "_in_loop"] = sum(d for t, d in events.get(k, []) if t >= end_setup)
         return res
     rins.simulation.simulate = simulate
 
@@ -155,21 +173,25 @@ def stages(wall, report):
     """[(stage, seconds)] of one measured run, adding up to ``wall`` (but for the
     parent's own overhead of starting and reaping the child)."""
     m, acc, tm = report["marks"], report["acc"], report["timing"]
-    numba = tm["numba_in_setup"]                 # loads inside simulate's set-up
-    refresh = min(acc.get("refresh", 0.0), numba)
+    refresh, loads = tm["refresh_in_setup"], tm["cache_in_setup"]
+    in_loop = tm["refresh_in_loop"] + tm["cache_in_loop"]
+    # the target loaded before simulate (the command's compile helper loads it first)
+    before = acc.get("refresh", 0.0) - refresh - tm["refresh_in_loop"]
     imports = [(k, v) for k, v in m.items() if k.startswith("import")]
     scenario, opened = acc.get("scenario", 0.0), acc.get("open", 0.0)
     finish, closing = acc.get("finish", 0.0), acc.get("exit_writer", 0.0)
     in_sim = (tm["setup"] + tm["full_rate"] + tm["errors"] + tm.get("output", 0.0)
               + tm.get("aiding", 0.0))
-    rest = m["command"] - scenario - opened - tm["simulate"] - finish - closing
+    rest = m["command"] - scenario - opened - tm["simulate"] - finish - closing - before
     return [("interpreter start", m["first_line"] - report["launch"])] + imports + [
         ("scenario (load_scenario)", scenario),
         ("output file opened (DatasetWriter)", opened),
-        ("numba start-up: registries (refresh)", refresh),
-        ("numba start-up: cached kernels loaded", numba - refresh),
-        ("simulate set-up, the rest", tm["setup"] - min(numba, tm["setup"])),
-        ("kernel (full-rate loop)", tm["full_rate"]),
+        ("numba start-up: target, before simulate", before),
+        ("numba start-up: target, in simulate", refresh),
+        ("numba start-up: cached kernels loaded", loads),
+        ("simulate set-up, the rest", tm["setup"] - refresh - loads),
+        ("numba: kernels loaded in the loop", in_loop),
+        ("kernels (the full-rate loop, waited for)", tm["full_rate"] - in_loop),
         ("error series (output blocks)", tm["errors"]),
         ("blocks to the writer", tm.get("output", 0.0)),
         ("simulate, the rest (aiding, result)", tm["simulate"] - in_sim),
@@ -189,6 +211,11 @@ def print_breakdown(runs, labels, indent="   "):
     print(f"{indent}{'sum of the stages':<44}"
           + "".join(f"{sum(s for _, s in t):>10.3f} s" for t in tables))
     print(f"{indent}{'wall, as the parent measured it':<44}" + "".join(f"{w:>10.3f} s" for w, _, _ in runs))
+    for key, name in (("navigation", "mechanization's own seconds (its stage)"),
+                      ("measurement", "increments + sensors' own seconds")):
+        if all(key in r["timing"] for _, _, r in runs):
+            print(f"{indent}{name:<44}"
+                  + "".join(f"{r['timing'][key]:>10.3f} s" for _, _, r in runs))
     print(f"{indent}{'deflate CPU on the encoder threads':<44}"
           + "".join(f"{r['encode_cpu']:>10.3f} s" for _, _, r in runs))
     print(f"{indent}{'process CPU (user + system)':<44}" + "".join(f"{c:>10.3f} s" for _, c, _ in runs))
