@@ -325,7 +325,8 @@ class _OutputRows:
         tr = truth.states(t)
         tr["euler"] = np.stack(euler_from_quat(tr["q_b_n"]), -1)
         nv = _nav_from_rows(rows, ref, tr)
-        er = navigation_errors(tr, nv, self.earth, ref[0], ref[1])
+        er = navigation_errors(tr, nv, self.earth, ref[0], ref[1],
+                               euler=(tr["euler"], nv["euler"]))
         for d in (tr, nv):
             # served the errors and Euler angles; not stored (memory at 60 h)
             for key in ("q_b_n", "q_s_b_measured", "dlat", "dlon"):
