@@ -5,7 +5,7 @@ The output defaults to ``results/<name>.h5``. Before any work: the output path
 (``base.output_path``) and the memory, disk and time the run needs
 (``resources.estimate_run`` against ``--max-memory``, ``--max-disk``, ``--max-time``). Exit 0; 2 for bad input or a non-finite
 result (one line, nothing written); 1 for a failed write; 128 + n for a signal. On a cold
-numba cache of a moving run the compile helper (``warmup``) compiles the run's last
+numba cache the compile helper (``warmup``) compiles the run's last
 kernels meanwhile.
 """
 import sys
