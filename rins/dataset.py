@@ -1,6 +1,6 @@
 """HDF5 datasets: layout, streaming atomic writing, reading (docs/dataset.md).
 
-One module of some 540 lines on purpose: the layout tables, the streaming writer with its
+One module of some 800 lines on purpose: the layout tables, the streaming writer with its
 encoder threads and the readers of both format versions describe one file format and
 change together.
 
@@ -27,6 +27,14 @@ Layout (every dataset has ``units``, ``frame`` and ``description`` attributes)::
     /imu/t                [s]             end time of each sample (sample 0 ends at t = 0)
     /imu/dtheta_true, dv_true, dtheta, dv  [rad], [m/s]  s  (n+1, 3) full-rate increments,
                           ideal and as measured (only with output.imu or --imu)
+    /trajectory_log/t, dlat, dlon, h, heading, pitch, roll [s], [rad], [m]  (L,) and
+                          v_n (L, 3) [m/s ENU]: the logged trajectory of trajectory.file as
+                          the run read and checked it (attrs path, frame, t0, lat0, lon0);
+                          filter and mechanize rebuild the truth from it, never from the file
+
+Reading goes through the guarded reader ``rins.io.hdf5`` (``open_dataset``): no external
+links, external storage, virtual datasets or declared sizes beyond the file, every
+dataset checked (float64, its group's rows, the layout's widths) before it is used.
 
 Format 2 (this writer) adds to format 1, which ``read_dataset`` still reads:
 
@@ -48,7 +56,7 @@ complete, so a crash, an error or an interrupt never leaves a partial dataset un
 the real name (the temporary file is removed, its HDF5 objects closed first); an
 existing file is only replaced when ``force`` is given.
 
-It is one module of ~560 lines on purpose: the layout, the chunk encoder, the writer
+It is one module of ~800 lines on purpose: the layout, the chunk encoder, the writer
 threads and the reader are one file format, changed together.
 """
 import os
@@ -63,6 +71,7 @@ import h5py
 import numpy as np
 
 from . import __version__
+from .exceptions import DatasetFormatError  # noqa: F401 - defined there, raised here
 
 FORMAT = "rins-dataset 2"
 FORMAT_V1 = "rins-dataset 1"
@@ -110,6 +119,21 @@ _IMU_META = {
     "dtheta": ("rad", "s", "measured angle increments (sensor errors applied)"),
     "dv": ("m/s", "s", "measured velocity increments (sensor errors applied)"),
 }
+# /trajectory_log: the checked log of trajectory.file (rins.io.trajectory_file.TrajectoryLog),
+# SI, ENU and rins's body frame, the rows of the file; what rins filter / mechanize rebuild
+# the run's truth from (a dataset never sends them back to the file it names)
+_LOG_META = {
+    "t": ("s", "-", "time of each row since the log's first row (time 0 of the run)"),
+    "dlat": ("rad", "-", "latitude offset from the first row's latitude (attribute lat0)"),
+    "dlon": ("rad", "-", "longitude offset from the first row's longitude (attribute lon0), "
+                         "unwrapped"),
+    "h": ("m", "-", "height above the ellipsoid (sphere)"),
+    "heading": ("rad", "b->n", "body heading (from North to East), unwrapped"),
+    "pitch": ("rad", "b->n", "body pitch (nose up)"),
+    "roll": ("rad", "b->n", "body roll (right down)"),
+    "v_n": ("m/s", "n (ENU)", "logged ground velocity, columns E, N, U (when the log has it)"),
+}
+LOG_NAMES = ("t", "dlat", "dlon", "h", "heading", "pitch", "roll")
 # the label dimensions (netCDF coordinate variables of strings) of the second axes
 LABEL_DIMS = {
     "enu": (("E", "N", "U"), "n (ENU)", "ENU components"),
@@ -128,11 +152,6 @@ _WIDTH = {"v_n": 3, "q_s_n": 4, "euler": 3, "turntable_angles": 2, "phi": 3, "dv
 
 class OutputExists(FileExistsError):
     """The output file exists and overwriting was not asked for."""
-
-
-class DatasetFormatError(ValueError):
-    """A file that is not a rins dataset of a format this version reads; ``str(e)`` is one
-    line naming the file and the attribute or path."""
 
 
 def share(tmp):
@@ -417,6 +436,24 @@ class DatasetWriter:
             self._datasets.append(((gname, "t"), t))
         if sc.aiding is not None:
             self._aiding_layout(sc.aiding)
+        if getattr(sc.trajectory, "log", None) is not None:
+            self._log_layout(sc.trajectory.log, sc.trajectory.frame)
+
+    def _log_layout(self, log, frame):
+        """/trajectory_log: the logged trajectory the run followed, as read and checked
+        (``TrajectoryLog``), whole; attributes path (the scenario's trajectory.file),
+        frame (the file's), t0 [s] (the file's time of its first row), lat0, lon0 [rad],
+        rows_named and first_row (how messages name its rows)."""
+        series = {k: (getattr(log, k), _LOG_META[k], None) for k in LOG_NAMES[1:]}
+        if log.v_n is not None:
+            series["v_n"] = (log.v_n, _LOG_META["v_n"], "enu")
+        g = self.add_group("trajectory_log", np.asarray(log.t, dtype=float), series)
+        _label(g["t"], _LOG_META["t"])
+        a = g.attrs
+        a["path"], a["frame"] = log.path, frame
+        a["t0"], a["lat0"], a["lon0"] = float(log.t0), float(log.lat0), float(log.lon0)
+        a["t0_units"], a["lat0_units"], a["lon0_units"] = "s", "rad", "rad"
+        a["rows_named"], a["first_row"] = log.where[0], int(log.where[1])
 
     def _aiding_layout(self, aiding):
         """/aiding/<sensor>: t and the values, grown as the streams come (their lengths
@@ -594,43 +631,164 @@ def write_dataset(path, result, *, force=False):
 
 
 def dataset_format(f, path="dataset"):
-    """The format attribute of an open rins dataset ``f``; DatasetFormatError (one line
-    naming the file and the attribute) if it is missing or not one this rins reads."""
-    fmt = f.attrs.get("format")
+    """The format attribute of an open rins dataset ``f`` (an h5py File or a
+    ``rins.io.hdf5.HDF5File``); DatasetFormatError (one line naming the file and the
+    attribute) if it is missing or not one this rins reads."""
+    from .io.hdf5 import HDF5File
+    if isinstance(f, HDF5File):
+        fmt = f.attr("/", "format", required=False)
+    else:
+        fmt = f.attrs.get("format")
     if isinstance(fmt, bytes):
-        fmt = fmt.decode()
+        fmt = fmt.decode("utf-8", "replace")
     if fmt is None:
         raise DatasetFormatError(f"'{path}': no 'format' attribute at '/'; not a rins dataset")
-    if fmt not in READABLE_FORMATS:
-        raise DatasetFormatError(f"'{path}': attribute /format is '{fmt}', expected one of "
-                                 f"{', '.join(READABLE_FORMATS)} (a newer rins wrote it?)")
+    if not isinstance(fmt, str) or fmt not in READABLE_FORMATS:
+        from .exceptions import short_repr
+        raise DatasetFormatError(f"'{path}': attribute /format is {short_repr(fmt)}, expected "
+                                 f"one of {', '.join(READABLE_FORMATS)} (a newer rins wrote "
+                                 "it?)")
     return fmt
+
+
+def open_dataset(path):
+    """The rins dataset at ``path`` opened through the guarded reader
+    (``rins.io.hdf5.open_hdf5``: no external links, external storage or virtual datasets,
+    no declared size beyond what the file holds) with its format checked: an
+    ``HDF5File``, to be closed (a context manager)."""
+    from .io.hdf5 import open_hdf5
+    h = open_hdf5(path)
+    try:
+        dataset_format(h, path)
+    except BaseException:
+        h.close()
+        raise
+    return h
+
+
+# the groups of output-rate or sample-rate rows: every dataset's first axis is t's
+_ROW_GROUPS = ("truth", "nav", "error", "imu", "sigma", "estimate", "nees", "trajectory_log")
+_TAILS = {**{k: (w,) for k, w in _WIDTH.items()}, **{k: (3,) for k in IMU_NAMES}}
+_REQUIRED = {"/truth": ("t",) + STATE_NAMES, "/nav": ("t",) + STATE_NAMES,
+             "/error": ("t",) + ERROR_NAMES, "/imu": ("t",) + IMU_NAMES}
 
 
 def read_dataset(path, groups=None):
     """Read a rins dataset (format 1 or 2) into nested dicts of numpy arrays, one per
     group (attributes under 'attrs'); the label coordinates of format 2 (enu, hpr, ...)
     are left out, so both formats read the same. groups: the groups to read (default
-    all). Raises DatasetFormatError for a file of another format."""
+    all). Raises DatasetFormatError (one line naming the file and the path inside it)
+    for a file of another format, a file the guarded reader refuses
+    (``rins.io.hdf5``) and groups or datasets not of the layout (float64 rows, each
+    group's datasets as long as its ``t``, the widths of the layout)."""
     out = {}
-    with h5py.File(path, "r") as f:
-        dataset_format(f, path)
-        out["attrs"] = dict(f.attrs)
-        for gname in f:
+    with open_dataset(path) as h:
+        out["attrs"] = h.attrs("/")
+        for gname in h.file:
             if groups is not None and gname not in groups:
                 continue
-            out[gname] = _read_group(f[gname])
+            out[gname] = _read_group(h, "/" + gname)
     return out
 
 
-def _read_group(g):
+def _read_group(h, path):
     """{name: array} of a group, subgroups (/aiding/<sensor>) as nested dicts with their
-    attributes under 'attrs'; label coordinates left out."""
+    attributes under 'attrs'; label coordinates left out; each dataset checked (float64,
+    its first axis as long as the group's t, the layout's width)."""
+    import h5py
+    g = h.group(path)
+    name = path.rsplit("/", 1)[-1]
+    rows = name in _ROW_GROUPS or path.startswith("/aiding/")
+    n = None
+    if rows and "t" in g:
+        n = h.dataset(path + "/t", "f8", (None,)).shape[0]
+    for k in _REQUIRED.get(path, ()):
+        h.dataset(f"{path}/{k}", "f8")           # the layout's datasets are all there
     out = {}
     for k in g:
+        sub = f"{path}/{k}"
         if isinstance(g[k], h5py.Group):
-            out[k] = _read_group(g[k])
-            out[k]["attrs"] = dict(g[k].attrs)
+            out[k] = _read_group(h, sub)
+            out[k]["attrs"] = h.attrs(sub)
         elif k not in LABEL_DIMS:
-            out[k] = g[k][()]
+            shape = None
+            if n is not None:
+                tail = _TAILS.get(k) if name in ("truth", "nav", "error", "imu") else None
+                ds = h.dataset(sub, "f8")
+                shape = (n,) + (tail if tail is not None else (None,) * (ds.ndim - 1))
+                if ds.ndim not in (1, 2):
+                    h.fail(sub, f"rows of t (1 or 2 axes), got shape {ds.shape}")
+            out[k] = h.read(sub, "f8" if rows else None, shape)
     return out
+
+
+def read_trajectory_log(h, jumps=False):
+    """The ``TrajectoryLog`` stored in /trajectory_log of the open dataset ``h`` (an
+    ``HDF5File``; docs/dataset.md), or None when the dataset holds none. Checked as
+    ``rins.io.trajectory_file`` checks a log (finite, increasing times, no gap, |lat| and
+    |pitch| below 89 deg) with errors naming the dataset and the group."""
+    from .io.trajectory_file import MIN_ROWS, TrajectoryLog, check_log
+    g = h.group("/trajectory_log", required=False)
+    if g is None:
+        return None
+    p = "/trajectory_log"
+    n = h.dataset(p + "/t", "f8", (None,)).shape[0]
+    if n < MIN_ROWS:
+        h.fail(p + "/t", f"at least {MIN_ROWS} rows, got {n}")
+    cols = {k: h.read(f"{p}/{k}", "f8", (n,)) for k in LOG_NAMES}
+    v_n = h.read(p + "/v_n", "f8", (n, 3)) if h.has(p + "/v_n") else None
+    a = {k: h.attr(p, k, "float") for k in ("t0", "lat0", "lon0")}
+    for k, v in a.items():
+        if np.ndim(v) != 0 or not np.isfinite(v):
+            h.fail(f"{p}@{k}", f"a finite number, got {v!r}")
+    where = (h.attr(p, "rows_named", "str"), h.attr(p, "first_row", "int"))
+    if where[0] not in ("line", "row") or np.ndim(where[1]) != 0:
+        h.fail(f"{p}@rows_named", "'line' or 'row' and an integer first_row")
+    log = TrajectoryLog(h.attr(p, "path", "str"), cols["t"], float(a["t0"]), float(a["lat0"]),
+                        float(a["lon0"]), cols["dlat"], cols["dlon"], cols["h"],
+                        cols["heading"], cols["pitch"], cols["roll"], v_n,
+                        (where[0], int(where[1])))
+    # the checks of a log read from its file, on the rows as absolute positions (the jumps
+    # when the scenario asks for them: not for a smoothed log)
+    check = {"t": log.t, "lat": log.lat0 + log.dlat, "lon": log.lon0 + log.dlon, "h": log.h,
+             "heading": log.heading, "pitch": log.pitch, "roll": log.roll}
+    if v_n is not None:
+        check.update(vE=v_n[:, 0], vN=v_n[:, 1], vU=v_n[:, 2])
+    if log.t[0] != 0.0:
+        h.fail(p + "/t", f"times from 0 s (the log's first row), got {log.t[0]!r}")
+    check_log(f"{h.path}:{p}", "trajectory.file", check, ("row", 0), jumps=jumps)
+    return log
+
+
+def stored_log_reader(h):
+    """The ``read_log`` of ``rins.config.parse_scenario`` for a scenario stored in the open
+    dataset ``h``: its logged trajectory (``trajectory.file``) is the copy in
+    /trajectory_log, never the file the scenario names (which is not even looked at). A
+    dataset without the copy (written before it was stored) is refused with one line, as
+    is an override of trajectory.file or trajectory.frame."""
+    from .exceptions import short_repr
+
+    def read(path, frame, jumps):
+        log = read_trajectory_log(h, jumps)
+        if log is None:
+            h.fail("/trajectory_log", f"the stored copy of the log its scenario names "
+                                      f"(trajectory.file {short_repr(str(path))}); rins does "
+                                      "not re-read a file a dataset names: run the scenario "
+                                      "again with this rins to store the log in the dataset")
+        stored_frame = h.attr("/trajectory_log", "frame", "str")
+        if str(path) != log.path or frame != stored_frame:
+            h.fail("/trajectory_log", f"the stored log's own trajectory.file and frame "
+                                      f"({short_repr(log.path)}, {stored_frame}); a dataset's "
+                                      "log cannot be replaced by an override")
+        return log
+    return read
+
+
+def stored_scenario(h, overrides=(), text=None):
+    """The ``Scenario`` stored in the open dataset ``h`` (``open_dataset``; ``text``: its
+    YAML as the caller changed it), with ``key=value`` overrides; a logged trajectory
+    comes from the dataset's own copy (``stored_log_reader``)."""
+    from .config import parse_scenario
+    if text is None:
+        text = h.attr("/", "scenario", "str")
+    return parse_scenario(text, overrides, source=h.path, read_log=stored_log_reader(h))

@@ -53,5 +53,10 @@ class ScenarioFileError(ScenarioError):
         return f"scenario file '{self.value}': {self.expected}"
 
 
+class DatasetFormatError(ValueError):
+    """A file that is not a rins dataset of a format this version reads; ``str(e)`` is one
+    line naming the file and the attribute or path (``rins.dataset`` re-exports it)."""
+
+
 class NonFiniteResult(ValueError):
     """A run produced a non-finite value: ``str(e)`` names the first time and quantity."""

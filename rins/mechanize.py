@@ -33,7 +33,6 @@ import math
 import time
 from pathlib import Path
 
-import h5py
 import numpy as np
 import yaml
 
@@ -152,30 +151,64 @@ def _scenario_raw(path):
     return raw if isinstance(raw, dict) else {}
 
 
+def _record_error(path, e):
+    """The ScenarioError on the record (this command's one line) of a DatasetFormatError."""
+    from .io.hdf5 import HDF5FormatError
+    if isinstance(e, HDF5FormatError):
+        return ScenarioError(KEY, str(path), f"{e.expected} at {e.where or '/'} (in "
+                                             f"'{Path(path).name}')")
+    return ScenarioError(KEY, str(path), str(e))
+
+
+def _open_dataset(path):
+    """The guarded ``HDF5File`` of a rins dataset (``rins.dataset.open_dataset``), its
+    errors as this command's one-line ScenarioError on the record."""
+    from .dataset import DatasetFormatError, open_dataset
+    try:
+        return open_dataset(path)
+    except DatasetFormatError as e:
+        raise _record_error(path, e) from None
+
+
+def _imu_datasets(h, path, n_rows):
+    """/imu/dtheta and /imu/dv of the open dataset ``h``, checked: float64 (n_rows, 3)."""
+    from .dataset import DatasetFormatError
+    try:
+        return tuple(h.dataset(f"/imu/{k}", "f8", (n_rows, 3)) for k in ("dtheta", "dv"))
+    except DatasetFormatError as e:
+        raise _record_error(path, e) from None
+
+
 def _dataset(path, scenario, overrides, init):
     """A rins dataset's /imu navigated with its own scenario (module docstring):
-    (scenario, run(sink, progress) -> Result)."""
-    with h5py.File(path, "r") as f:
-        from .dataset import dataset_format
-        try:
-            dataset_format(f, path)
-        except ValueError as e:
-            raise ScenarioError(KEY, str(path), str(e)) from None
-        if "imu" not in f or "dtheta" not in f["imu"] or "dv" not in f["imu"]:
+    (scenario, run(sink, progress) -> Result). The file is read through the guarded
+    reader (``rins.io.hdf5``) and a logged trajectory comes from its stored copy
+    (/trajectory_log), never from the file its scenario names."""
+    from .dataset import DatasetFormatError, stored_scenario
+    with _open_dataset(path) as h:
+        if not all(h.has(f"/imu/{k}") for k in ("dtheta", "dv")):
             raise ScenarioError(KEY, str(path), "a rins dataset with /imu/dtheta and /imu/dv "
                                                 "(written by rins run --imu)")
-        text = f.attrs["scenario"]
-        text = text.decode() if isinstance(text, bytes) else text
-        n_rows = f["imu"]["dv"].shape[0]
-    raw = yaml.safe_load(text)
-    extra = _scenario_raw(scenario)
-    if "navigation" in extra:
-        raw["navigation"] = extra["navigation"]
-    sc = parse_scenario(yaml.safe_dump(raw, sort_keys=False), overrides,
-                        source=str(path))
-    if n_rows != sc.n_steps + 1:
-        raise ScenarioError(KEY, str(path), f"an /imu of {sc.n_steps + 1} samples for its "
-                                            f"scenario; it has {n_rows}")
+        try:
+            text = h.attr("/", "scenario", "str")
+            raw = yaml.safe_load(text)
+            if not isinstance(raw, dict):
+                h.fail("/@scenario", "the YAML mapping of a scenario")
+            extra = _scenario_raw(scenario)
+            if "navigation" in extra:
+                raw["navigation"] = extra["navigation"]
+            sc = stored_scenario(h, overrides, yaml.safe_dump(raw, sort_keys=False))
+        except (DatasetFormatError, yaml.YAMLError) as e:
+            if isinstance(e, yaml.YAMLError):
+                raise ScenarioError(KEY, str(path), "a scenario's YAML text at /@scenario") \
+                    from None
+            raise _record_error(path, e) from None
+        n_rows = sc.n_steps + 1
+        if h.file["imu/dv"].shape[0] != n_rows:
+            raise ScenarioError(KEY, str(path), f"an /imu of {n_rows} samples for its "
+                                                f"scenario; it has "
+                                                f"{h.file['imu/dv'].shape[0]}")
+        _imu_datasets(h, path, n_rows)
     if n_rows < sc.navigation.samples + 1:
         raise ScenarioError(KEY, str(path), "a record of at least one update")
     truth, earth = build_truth(sc)
@@ -186,12 +219,19 @@ def _dataset(path, scenario, overrides, init):
     _apply_init(state, init, truth0, ref)
 
     def run(sink=None, progress=False):
-        with h5py.File(path, "r") as f:
-            g = f["imu"]
-            th0, dv0 = g["dtheta"][0], g["dv"][0].copy()
+        # opened again (and checked again: the file may have changed meanwhile)
+        with _open_dataset(path) as h:
+            th_ds, dv_ds = _imu_datasets(h, path, n_rows)
+
+            def rows(ds, sel):
+                try:
+                    return np.ascontiguousarray(h.read(ds, sel=sel))
+                except DatasetFormatError as e:
+                    raise _record_error(path, e) from None
+            th0, dv0 = rows(th_ds, 0), rows(dv_ds, 0)
             return _navigate(sc, truth, earth, state.copy(),
-                             lambda k, c: (np.ascontiguousarray(g["dtheta"][k:k + c]),
-                                           np.ascontiguousarray(g["dv"][k:k + c])),
+                             lambda k, c: (rows(th_ds, np.s_[k:k + c]),
+                                           rows(dv_ds, np.s_[k:k + c])),
                              (th0, dv0), sink, progress=progress, baro=True)
     return sc, run
 

@@ -20,7 +20,6 @@ import base64
 import io
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 from .constants import ARCSEC_RAD, NMI_M
@@ -29,21 +28,22 @@ SUFFIXES = (".png", ".pdf", ".svg", ".html")
 
 
 def _series(path):
-    """The arrays the figure needs, read from dataset ``path``; ValueError (one line) when
-    the file is not a rins dataset with /error and /truth."""
-    try:
-        f = h5py.File(path, "r")
-    except OSError as e:
-        raise ValueError(f"dataset '{path}': cannot be read as HDF5 ({' '.join(str(e).split())})")
-    with f:
+    """The arrays the figure needs, read from dataset ``path`` through the guarded reader
+    (``rins.io.hdf5``), each checked (float64, as long as its group's t, the layout's
+    width); ValueError (one line: a ``rins.dataset.DatasetFormatError``) when the file is
+    not a rins dataset with /error and /truth."""
+    from .dataset import _WIDTH
+    from .io.hdf5 import open_hdf5
+    with open_hdf5(path) as h:
         for g in ("error", "truth"):
-            if g not in f:
-                raise ValueError(f"dataset '{path}' has no /{g}: not a rins run dataset")
-        e, tr = f["error"], f["truth"]
-        out = {k: e[k][()] for k in ("t", "phi", "dv", "dh", "euler", "north", "east",
-                                     "horizontal")}
-        out["angles"] = tr["turntable_angles"][()]
-        out["name"] = str(f.attrs.get("name", Path(path).stem))
+            if not h.has(f"/{g}"):
+                h.fail(f"/{g}", "a group of a rins run dataset (it is missing)")
+        n = h.dataset("/error/t", "f8", (None,)).shape[0]
+        out = {k: h.read(f"/error/{k}", "f8", (n,) + ((_WIDTH[k],) if k in _WIDTH else ()))
+               for k in ("t", "phi", "dv", "dh", "euler", "north", "east", "horizontal")}
+        out["angles"] = h.read("/truth/turntable_angles", "f8", (n, 2))
+        name = h.attr("/", "name", required=False)
+        out["name"] = name if isinstance(name, str) else Path(path).stem
     return out
 
 

@@ -87,11 +87,16 @@ def build_truth(sc):
     earth = _earth.from_scenario(sc.earth)
     if sc.trajectory.file:
         # imported here: the spline's scipy.interpolate costs ~0.5 s of start-up elsewhere
-        from .io.trajectory_file import read_trajectory
         from .truth.logged import LoggedVehicle
-        vehicle = LoggedVehicle(read_trajectory(sc.trajectory.file, sc.trajectory.frame,
-                                                jumps=not sc.trajectory.smoothing),
-                                earth, margin=2.0 * sc.dt, smoothing=sc.trajectory.smoothing)
+        # the log read when the scenario was parsed (a dataset's: its stored copy), not
+        # the file again: what was checked is what is followed
+        log = sc.trajectory.log
+        if log is None:                  # a TrajectoryConfig made by hand
+            from .io.trajectory_file import read_trajectory
+            log = read_trajectory(sc.trajectory.file, sc.trajectory.frame,
+                                  jumps=not sc.trajectory.smoothing)
+        vehicle = LoggedVehicle(log, earth, margin=2.0 * sc.dt,
+                                smoothing=sc.trajectory.smoothing)
     elif sc.trajectory.moving:
         vehicle = MovingVehicle(sc.trajectory.description(sc.site, sc.attitude), earth=earth,
                                 t_begin=-1.0, t_end=sc.duration)

@@ -38,7 +38,7 @@ def check_streams(streams, dt, duration, where):
     times finite, strictly increasing, within (0, duration] and on the IMU sample grid;
     every value of ``STREAM_META`` present, of shape (epochs,) or (epochs, 3), float and
     finite; every noise attribute finite and at least its floor."""
-    from ..dataset import DatasetFormatError
+    from ..exceptions import DatasetFormatError
 
     def fail(path, expected, got):
         raise DatasetFormatError(f"'{where}': /aiding/{path}: expected {expected}, got {got}")

@@ -123,7 +123,10 @@ class TrajectoryConfig(_Record):
     of a logged trajectory (``trajectory.file``, ``rins.truth.logged``; '' for none), frame
     'enu' | 'ned' its frame, smoothing [s] the knot spacing of its least-squares spline
     (0: the spline through the rows); residual: the smoothed path against the log
-    (``rins.truth.logged.LoggedVehicle.residual``, a tuple of (name, value) pairs)."""
+    (``rins.truth.logged.LoggedVehicle.residual``, a tuple of (name, value) pairs); log:
+    the ``rins.io.trajectory_file.TrajectoryLog`` read from ``file`` when the scenario was
+    parsed (or a dataset's stored copy of it), which ``rins.simulation.build_truth``
+    follows and ``rins.dataset`` stores (None without a file)."""
     speed: float = 0.0
     transition: float = 2.0
     segments: tuple = ()
@@ -132,6 +135,7 @@ class TrajectoryConfig(_Record):
     frame: str = "enu"
     smoothing: float = 0.0
     residual: tuple = field(default=(), compare=False)
+    log: object = field(default=None, compare=False, repr=False)
 
     @property
     def moving(self):

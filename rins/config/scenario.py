@@ -15,7 +15,7 @@ import math
 import yaml
 
 from ..exceptions import ScenarioError, ScenarioFileError
-from ..io.trajectory_file import apply_log, scenario_log
+from ..io.trajectory_file import apply_log, held_log_reader, scenario_log
 from ..sensors.presets import preset_values
 from ..truth.schemes import DEFAULT_RATE, INDEXING_PRESETS
 from .aiding import check_baro_samples, check_fixed_channel, read_aiding, read_baro_channel
@@ -147,7 +147,7 @@ def _check_rates(r, dt, scheme, trajectory, sensors):
         r.fail("imu.accel.bias", f"a bias below {MAX_ACCEL_BIAS:g} m/s^2 (about 100 g)")
 
 
-def _build(raw, source):
+def _build(raw, source, read_log=None):
     """Scenario from the loaded YAML mapping ``raw`` (after overrides)."""
     _check_keys(raw, SCHEMA)
     r = _Reader(raw or {})
@@ -178,7 +178,7 @@ def _build(raw, source):
         radius = gravity = math.nan
 
     # a logged trajectory (trajectory.file): its first row is the site and the attitude
-    logged = scenario_log(r, source) if r.has("trajectory.file") else None
+    logged = scenario_log(r, source, read_log) if r.has("trajectory.file") else None
     if logged is None:
         latitude = r("site.latitude")
         if not abs(latitude) <= MAX_LATITUDE:
@@ -283,8 +283,7 @@ def _build(raw, source):
         seg["type"] == "static" for seg in trajectory.segments))
     aiding = read_aiding(r, imu_rate, duration, standstill)
     baro_tau = read_baro_channel(r, vertical, aiding)
-    sweep = read_sweep(r, raw or {},
-                       lambda base, overrides: _build(apply_overrides(base, overrides), source))
+    sweep = read_sweep(r, raw or {}, lambda b, o: _build(apply_overrides(b, o), source, read_log))
 
     # whole numbers of samples and of output intervals: the runner steps in integers
     samples = duration * imu_rate
@@ -497,9 +496,9 @@ def _load_yaml(text, source):
         loader.dispose()
 
 
-def parse_scenario(text, overrides=(), source="<string>"):
-    """Scenario from YAML ``text`` with ``key=value`` overrides; ScenarioError if invalid."""
-    return _build(apply_overrides(_load_yaml(text, source), overrides), source)
+def parse_scenario(text, overrides=(), source="<string>", *, read_log=None):
+    """Scenario from YAML ``text`` with ``key=value`` overrides (read_log: ``scenario_log``)."""
+    return _build(apply_overrides(_load_yaml(text, source), overrides), source, read_log)
 
 
 def load_scenario(path, overrides=()):
@@ -516,5 +515,6 @@ def load_scenario(path, overrides=()):
 
 
 def with_overrides(scenario, overrides):
-    """A new Scenario: ``scenario`` (its effective text) with ``key=value`` overrides."""
-    return parse_scenario(scenario.text, overrides, source=scenario.source)
+    """A new Scenario: ``scenario`` (its effective text, its log) with key=value overrides."""
+    return parse_scenario(scenario.text, overrides, scenario.source,
+                          read_log=held_log_reader(scenario, overrides))

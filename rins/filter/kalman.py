@@ -31,16 +31,14 @@ states (``ErrorStateModel`` has scale-factor states; the filter does not switch 
 """
 from dataclasses import dataclass, field
 
-import h5py
 import numpy as np
 
 from .. import earth as _earth
 from ..aiding.checks import check_streams
-from ..config import parse_scenario
 from ..constants import ARCSEC_RAD, DEG_H_RAD_S, DEG_RAD
 from ..core.strapdown import STATE_SIZE, VERTICAL_MODES, mechanize
 from ..core.strapdown_nsample import mechanize_nsample
-from ..dataset import DatasetFormatError, dataset_format
+from ..dataset import DatasetFormatError
 from ..nav.coning import FAMILIES
 from ..nav.error_series import navigation_errors
 from ..nav.state import initial_state, new_hist
@@ -96,16 +94,23 @@ class FilterResult:
 
 def _read_dataset(path, aiding):
     """The scenario, the /truth group, the aiding streams asked for (all in the file when
-    ``aiding`` is None) and the open /imu group's file; DatasetFormatError on a file this
-    filter cannot read (one line naming the path)."""
-    f = h5py.File(path, "r")
+    ``aiding`` is None) and the open /imu group's file (a ``rins.io.hdf5.HDF5File``:
+    links, storage and declared sizes checked before anything is read), every dataset
+    checked against the stored scenario (float64, its rows and widths);
+    DatasetFormatError on a file this filter cannot read (one line naming the file and
+    the path in it). A logged trajectory comes from the dataset's stored copy."""
+    from ..aiding import NOISE_ATTRS, STREAM_META
+    from ..dataset import STATE_NAMES, _WIDTH, open_dataset, stored_scenario
+    h = open_dataset(path)
     try:
-        dataset_format(f, path)
-        if "imu" not in f:
+        if not h.has("/imu"):
             raise DatasetFormatError(f"'{path}': no /imu group (the measured increments); "
                                      "write the run with `rins run --imu` or output.imu: true")
-        sc = parse_scenario(f.attrs["scenario"], source=str(path))
-        have = tuple(s for s in SENSORS if "aiding" in f and s in f["aiding"])
+        sc = stored_scenario(h)
+        n_imu = sc.n_steps + 1
+        for k in ("dtheta", "dv"):
+            h.dataset(f"/imu/{k}", "f8", (n_imu, 3))
+        have = tuple(s for s in SENSORS if h.has(f"/aiding/{s}"))
         if aiding is None:
             aiding = have
             if not aiding:
@@ -120,14 +125,26 @@ def _read_dataset(path, aiding):
                                          f"{', '.join(have) or 'none'})")
         streams = {}
         for s in aiding:
-            g = f["aiding"][s]
-            streams[s] = ({k: g[k][()] for k in g if k != "enu"}, dict(g.attrs))
-        truth = {k: f["truth"][k][()] for k in f["truth"] if k not in ("enu", "hpr",
-                                                                      "quaternion", "gimbal")}
+            g = f"/aiding/{s}"
+            n = h.dataset(g + "/t", "f8", (None,)).shape[0]
+            if n > n_imu:
+                h.fail(g + "/t", f"at most one epoch per IMU sample ({n_imu}), got {n}")
+            block = {"t": h.read(g + "/t", "f8", (n,))}
+            for k in STREAM_META[s]:
+                block[k] = h.read(f"{g}/{k}", "f8", (n, 3) if k == "v_n" else (n,))
+            attrs = h.attrs(g)
+            for k in NOISE_ATTRS[s]:       # the errors the stream was made with
+                h.attr(g, k, "float")
+            streams[s] = (block, attrs)
+        n_out = sc.n_out
+        truth = {"t": h.read("/truth/t", "f8", (n_out,))}
+        for k in STATE_NAMES:
+            truth[k] = h.read(f"/truth/{k}", "f8", (n_out,) + ((_WIDTH[k],) if k in _WIDTH
+                                                                else ()))
     except BaseException:
-        f.close()
+        h.close()
         raise
-    return f, sc, truth, tuple(aiding), streams
+    return h, sc, truth, tuple(aiding), streams
 
 
 # the aiding sensors' own error states, appended to the model when the sensor is fused:
@@ -170,9 +187,9 @@ def _prior(sc, model, n, extra, streams, opts, fix_p):
 class _ImuReader:
     """Rows of /imu/dtheta and /imu/dv read in blocks (the file is read once, in order)."""
 
-    def __init__(self, g, protect):
-        self.protect = protect
-        self.th, self.dv = g["dtheta"], g["dv"]
+    def __init__(self, h, protect):
+        self.protect, self.h = protect, h
+        self.th, self.dv = h.file["imu/dtheta"], h.file["imu/dv"]
         self.n = self.th.shape[0]
         self.a = self.b = 0
         self.buf_th = self.buf_dv = None
@@ -185,7 +202,9 @@ class _ImuReader:
             if not self.a <= i < self.b:
                 self.a, self.b = i, min(self.n, i + READ_BLOCK)
                 with self.protect():
-                    self.buf_th, self.buf_dv = self.th[self.a:self.b], self.dv[self.a:self.b]
+                    sel = np.s_[self.a:self.b]
+                    self.buf_th = self.h.read(self.th, sel=sel)
+                    self.buf_dv = self.h.read(self.dv, sel=sel)
             j = min(k1, self.b)
             out_th[i - k0:j - k0] = self.buf_th[i - self.a:j - self.a]
             out_dv[i - k0:j - k0] = self.buf_dv[i - self.a:j - self.a]
@@ -242,7 +261,7 @@ def _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter, protect)
            "dlat": truth_d["lat"][:1] - ref[0], "dlon": truth_d["lon"][:1] - ref[1],
            "h": truth_d["h"][:1]}
     state = initial_state(earth, tr0, nav_cfg.initial_errors, ref)
-    imu = _ImuReader(f["imu"], protect)
+    imu = _ImuReader(f, protect)
     if imu.n != n_steps + 1:
         raise DatasetFormatError(f"/imu has {imu.n} samples, the scenario {n_steps + 1}")
     th0, dv0 = imu.rows(0, 1)

@@ -92,16 +92,24 @@ def detect_layout(path):
     # by content, not by name: a rins dataset named .dat is still one, and a CSV named .h5
     # is not (h5py.is_hdf5 reads the signature, also behind a MATLAB v7.3 user block)
     if h5py.is_hdf5(p):
-        try:
-            with h5py.File(p, "r") as f:
-                # a rins dataset carries its format; mechanize says when /imu is missing
-                return "rins" if "format" in f.attrs else "hdf5"
-        except OSError:
-            _fail(p, "a readable HDF5 file")
+        with _open(p) as h:
+            # a rins dataset carries its format; mechanize says when /imu is missing
+            return "rins" if "format" in h.file.attrs else "hdf5"
     if p.suffix.lower() in (".h5", ".hdf5", ".hdf", ".mat"):
         _fail(p, "an HDF5 file (its signature is missing: not HDF5, or a MATLAB file older "
                  "than v7.3, which is not HDF5: save it with -v7.3)")
     return "csv"
+
+
+def _open(path):
+    """The guarded ``HDF5File`` of ``path`` (``rins.io.hdf5``: no external links, external
+    storage, virtual datasets or declared sizes beyond the file), its refusal as this
+    module's one-line ScenarioError."""
+    from .hdf5 import HDF5FormatError, open_hdf5
+    try:
+        return open_hdf5(path)
+    except HDF5FormatError as e:
+        _fail(path, f"{e.expected} at {e.where or '/'}")
 
 
 def _check_times(path, t, where="line", first=2):
@@ -306,17 +314,22 @@ def read_hdf5_record(path):
     """``ImuRecord`` of an HDF5 file (or a MATLAB v7.3 .mat, which is HDF5): PSINS's
     arrays ``imu`` (n, 7) and ``avp`` (m, 10) (either orientation: MATLAB stores them
     transposed), or the CSV layout's names as 1-d datasets with ``units`` attributes."""
-    import h5py
-    from .trajectory_file import column_factor
+    from .hdf5 import HDF5FormatError
     path = Path(path)
     try:
-        f = h5py.File(path, "r")
-    except OSError as exc:
-        _fail(path, f"a readable HDF5 file ({' '.join(str(exc).split())})")
-    with f:
+        return _read_hdf5_record(path)
+    except HDF5FormatError as e:
+        _fail(path, f"{e.expected} at {e.where or '/'}")
+
+
+def _read_hdf5_record(path):
+    import h5py
+    from .trajectory_file import column_factor
+    with _open(path) as h:
+        f = h.file
         if "imu" in f and isinstance(f["imu"], h5py.Dataset):
             def table(name, width):
-                a = np.asarray(f[name][()], dtype=float)
+                a = np.asarray(h.read("/" + name, "real", (None, None)), dtype=float)
                 if a.ndim == 2 and a.shape[1] != width and a.shape[0] == width:
                     a = a.T
                 if a.ndim != 2 or a.shape[1] != width:
@@ -339,9 +352,11 @@ def read_hdf5_record(path):
                                 f"{', '.join(group)} with 'units' attributes, or PSINS's "
                                 "imu and avp)")
                 continue
-            unit = f[name].attrs.get("units")
-            unit = unit.decode() if isinstance(unit, bytes) else unit
-            cols[name] = (np.asarray(f[name][()], dtype=float).ravel()
+            ds = h.dataset("/" + name, "real")
+            if ds.ndim != 1 and not (ds.ndim == 2 and 1 in ds.shape):
+                h.fail(ds.name, f"a column of numbers (1-d), got shape {ds.shape}")
+            unit = h.attr("/" + name, "units", "str", required=False)
+            cols[name] = (np.asarray(h.read(ds), dtype=float).ravel()
                           * column_factor(path, KEY, f"/{name}", unit, kinds[name]))
     if len({a.shape[0] for a in cols.values()}) > 1:
         _fail(path, "datasets of one length")

@@ -172,48 +172,55 @@ def read_csv_columns(path, key, required, optional, kinds=None):
 
 
 def _read_hdf5(path, key, frame):
-    import h5py
-    required, optional = FRAMES[frame]
+    """The SI columns of an HDF5 log, read through the guarded reader (``rins.io.hdf5``:
+    no external links, external storage or virtual datasets, no declared size beyond the
+    file); its refusals as this module's one-line ScenarioError on ``key``."""
+    from .hdf5 import HDF5FormatError, open_hdf5
     try:
-        f = h5py.File(path, "r")
-    except OSError as exc:
-        _fail(path, key, f"a readable HDF5 file ({' '.join(str(exc).split())})")
-    with f:
-        if "truth" in f and "format" in f.attrs:
-            if frame != "enu":
-                _fail(path, key, "frame: enu for a rins dataset (its /truth is ENU)")
-            g = f["truth"]
-            for name in ("t", "lat", "lon", "h", "euler"):
-                if name not in g:
-                    _fail(path, key, f"a rins dataset with /truth/{name}")
-            e = g["euler"][()]
-            out = {"t": g["t"][()], "lat": g["lat"][()], "lon": g["lon"][()], "h": g["h"][()],
-                   "heading": e[:, 0], "pitch": e[:, 1], "roll": e[:, 2]}
-            if "v_n" in g:
-                v = g["v_n"][()]
-                out.update(vE=v[:, 0], vN=v[:, 1], vU=v[:, 2])
-            return out
-        out = {}
-        for name in required + optional:
-            if name not in f:
-                if name in optional:
-                    continue
-                _fail(path, key, f"a dataset '/{name}' (HDF5 logs hold t, lat, lon, h, "
-                                 f"{', '.join(required[4:])} with 'units' attributes)")
-            ds = f[name]
-            unit = ds.attrs.get("units")
-            if isinstance(unit, bytes):
-                unit = unit.decode()
-            factor = column_factor(path, key, f"/{name}", unit, KINDS[name])
-            a = np.asarray(ds[()], dtype=float).ravel()
-            out[name] = a * factor
-        given = [n for n in optional if n in out]
-        if given and len(given) != len(optional):
-            _fail(path, key, f"all of {', '.join(optional)} or none (have {', '.join(given)})")
-        lengths = {n: a.shape[0] for n, a in out.items()}
-        if len(set(lengths.values())) > 1:
-            _fail(path, key, f"datasets of one length (have {lengths})")
+        with open_hdf5(path) as h:
+            return _hdf5_columns(h, path, key, frame)
+    except HDF5FormatError as e:
+        _fail(path, key, f"{e.expected} at {e.where or '/'}")
+
+
+def _hdf5_columns(h, path, key, frame):
+    required, optional = FRAMES[frame]
+    f = h.file
+    if "truth" in f and "format" in f.attrs:
+        if frame != "enu":
+            _fail(path, key, "frame: enu for a rins dataset (its /truth is ENU)")
+        for name in ("t", "lat", "lon", "h", "euler"):
+            if not h.has(f"/truth/{name}"):
+                _fail(path, key, f"a rins dataset with /truth/{name}")
+        n = h.dataset("/truth/t", "f8", (None,)).shape[0]
+        e = h.read("/truth/euler", "f8", (n, 3))
+        out = {"t": h.read("/truth/t", "f8", (n,)), "lat": h.read("/truth/lat", "f8", (n,)),
+               "lon": h.read("/truth/lon", "f8", (n,)), "h": h.read("/truth/h", "f8", (n,)),
+               "heading": e[:, 0], "pitch": e[:, 1], "roll": e[:, 2]}
+        if h.has("/truth/v_n"):
+            v = h.read("/truth/v_n", "f8", (n, 3))
+            out.update(vE=v[:, 0], vN=v[:, 1], vU=v[:, 2])
         return out
+    out = {}
+    for name in required + optional:
+        if not h.has("/" + name):
+            if name in optional:
+                continue
+            _fail(path, key, f"a dataset '/{name}' (HDF5 logs hold t, lat, lon, h, "
+                             f"{', '.join(required[4:])} with 'units' attributes)")
+        ds = h.dataset("/" + name, "real")
+        if ds.ndim != 1 and not (ds.ndim == 2 and 1 in ds.shape):
+            h.fail(ds.name, f"a column of numbers (1-d), got shape {ds.shape}")
+        unit = h.attr("/" + name, "units", "str", required=False)
+        factor = column_factor(path, key, f"/{name}", unit, KINDS[name])
+        out[name] = np.asarray(h.read(ds), dtype=float).ravel() * factor
+    given = [n for n in optional if n in out]
+    if given and len(given) != len(optional):
+        _fail(path, key, f"all of {', '.join(optional)} or none (have {', '.join(given)})")
+    lengths = {n: a.shape[0] for n, a in out.items()}
+    if len(set(lengths.values())) > 1:
+        _fail(path, key, f"datasets of one length (have {lengths})")
+    return out
 
 
 def read_trajectory(path, frame="enu", key="trajectory.file", jumps=True):
@@ -318,12 +325,15 @@ def write_csv(path, t, lat, lon, h, euler, v_n=None):
                fmt="%.17g")
 
 
-def scenario_log(r, source):
+def scenario_log(r, source, read_log=None):
     """The trajectory block of a scenario with ``trajectory.file``: reads
     trajectory.file and trajectory.frame through the scenario reader ``r``, refuses the
     sections a file replaces (site, attitude: the file's first row is the start) and
     returns a ``ScenarioLog``. A relative
-    path is taken from the scenario file's folder (the working folder for a string)."""
+    path is taken from the scenario file's folder (the working folder for a string).
+    read_log: None to read the file; else a callable ``(path, frame, jumps) ->
+    TrajectoryLog`` gives the log and the path (as the text writes it) is not looked at
+    (a dataset's stored copy: ``rins.dataset.stored_log_reader``)."""
     written = r("trajectory.file")
     frame = r("trajectory.frame") if r.has("trajectory.frame") else "enu"
     # (speed, segments and ship motion are refused when set, by apply_log: the effective
@@ -333,21 +343,37 @@ def scenario_log(r, source):
             raise ScenarioError(k, r.raw[k], "nothing with trajectory.file (the file's first row "
                                          "is the start position and attitude, its rows the "
                                          "motion)")
-    p = Path(written).expanduser()
-    if not p.is_absolute() and source and source != "<string>" and Path(source).exists():
-        p = Path(source).resolve().parent / p
-    p = p.resolve()
-    # the effective text (Scenario.text, stored in datasets) names the file by its
-    # resolved path, so that the scenario reads back from anywhere (rins mechanize)
-    r.effective["trajectory"]["file"] = str(p)
     smoothing = r("trajectory.smoothing") if r.has("trajectory.smoothing") else 0.0
-    log = read_trajectory(p, frame, jumps=not smoothing)
+    if read_log is not None:
+        p = written
+        log = read_log(written, frame, not smoothing)
+    else:
+        p = Path(written).expanduser()
+        if not p.is_absolute() and source and source != "<string>" and Path(source).exists():
+            p = Path(source).resolve().parent / p
+        p = p.resolve()
+        # the effective text (Scenario.text, stored in datasets) names the file by its
+        # resolved path (a dataset holds the log itself: /trajectory_log)
+        r.effective["trajectory"]["file"] = str(p)
+        log = read_trajectory(p, frame, jumps=not smoothing)
     step = float(np.median(np.diff(log.t)))
     if smoothing and not 2.0 * step <= smoothing <= 0.5 * log.span:
         r.fail("trajectory.smoothing", f"0 s, or a knot spacing from two row intervals "
                                        f"({2 * step:.6g} s) to half the file's span "
                                        f"({0.5 * log.span:.6g} s)")
     return ScenarioLog(str(p), frame, log, smoothing)
+
+
+def held_log_reader(scenario, overrides=()):
+    """The ``read_log`` of ``rins.config.parse_scenario`` that gives the log ``scenario``
+    holds (``TrajectoryConfig.log``: not read again, so a dataset's stored copy stays the
+    copy), or None (read the file) when it holds none or an override changes a
+    ``trajectory`` key."""
+    held = scenario.trajectory.log
+    if held is None or any(str(o).split("=", 1)[0].strip().startswith("trajectory")
+                           for o in overrides):
+        return None
+    return lambda path, frame, jumps: held
 
 
 @dataclass(frozen=True)
@@ -400,4 +426,4 @@ def apply_log(r, trajectory, logged, earth_cfg, duration):
                            "first row to its last)")
     vehicle = LoggedVehicle(log, _earth.from_scenario(earth_cfg), smoothing=logged.smoothing)
     return dataclasses.replace(trajectory, file=path, frame=frame, smoothing=logged.smoothing,
-                               residual=tuple(vehicle.residual.items()))
+                               residual=tuple(vehicle.residual.items()), log=log)

@@ -53,11 +53,13 @@ DESCRIPTIONS = {
 
 
 def is_sweep_file(path):
-    """True when ``path`` is an HDF5 file with the SWEEP.h5 format attribute."""
+    """True when ``path`` is an HDF5 file with the SWEEP.h5 format attribute (opened
+    through the guarded reader, ``rins.io.hdf5``; a file it refuses is not one)."""
+    from ..io.hdf5 import HDF5FormatError, open_hdf5
     try:
-        with h5py.File(path, "r") as f:
-            return f.attrs.get("format", "") == FORMAT
-    except OSError:
+        with open_hdf5(path) as h:
+            return h.attr("/", "format", required=False) == FORMAT
+    except HDF5FormatError:
         return False
 
 
@@ -201,45 +203,86 @@ def _write_series(f, series, point, ok, point_sc):
                 _ds(gl, q, v, SERIES_UNITS[q], f"1-sigma of {q}, linear covariance")
 
 
+_SERIES_TAILS = {"phi": (3,), "dv": (3,), "euler": (3,)}
+
+
 def read(path):
     """{"attrs", "summary", "stats", "linear", "series_stats"} of SWEEP.h5 ``path``
-    (arrays in SI); ValueError (one line) when it is not one."""
-    try:
-        f = h5py.File(path, "r")
-    except OSError as e:
-        raise ValueError(f"'{path}': cannot be read as HDF5 ({' '.join(str(e).split())})")
-    with f:
-        if f.attrs.get("format", "") != FORMAT:
-            raise ValueError(f"'{path}' is not a sweep file (format {FORMAT!r})")
-        attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
-        attrs["keys"] = json.loads(attrs["keys"])
+    (arrays in SI); ValueError (one line: a ``rins.io.hdf5.HDF5FormatError`` naming the
+    file and the path in it) when it is not one. Read through the guarded reader
+    (``rins.io.hdf5``: no external links, external storage or virtual datasets, no
+    declared size beyond the file) and checked against its own attributes: a row per run
+    in /summary, a row per grid point in /stats."""
+    from ..io.hdf5 import open_hdf5
+    with open_hdf5(path) as h:
+        if h.attr("/", "format", required=False) != FORMAT:
+            h.fail("/@format", f"{FORMAT!r}: not a sweep file")
+        attrs = h.attrs("/")
+        for k in ("runs", "points", "runs_per_point"):
+            v = h.attr("/", k, "int")
+            if np.ndim(v) != 0 or v < 1:
+                h.fail(f"/@{k}", f"a count >= 1, got {v!r}")
+        n, P = int(attrs["runs"]), int(attrs["points"])
+        if n != P * int(attrs["runs_per_point"]):
+            h.fail("/@runs", f"points * runs_per_point = {P * int(attrs['runs_per_point'])}, "
+                             f"got {n}")
+        keys = _json(h, "/", "keys")
+        if not isinstance(keys, list) or not all(isinstance(k, str) for k in keys):
+            h.fail("/@keys", "a JSON list of the swept keys")
+        attrs["keys"] = keys
         summary = {}
-        for k, d in f["summary"].items():
-            v = d[()]
-            summary[k] = (np.array([x.decode() if isinstance(x, bytes) else x for x in v])
-                          if d.dtype.kind == "O" else v)
-        st = f["stats"]
-        stats = {c: {s: st[c][s][()] for s in STATS} for c in ROW_COLUMNS}
-        stats["n"] = st["n"][()]
-        for key in attrs["keys"]:
-            d = st[key]
-            stats[key] = d[()] if d.dtype.kind != "O" else np.array(
-                [x.decode() if isinstance(x, bytes) else x for x in d[()]])
-        linear = {c: st["linear"][c][()] for c in LINEAR}
-        linear["reason"] = json.loads(st["linear"].attrs["reason"])
-        linear["not_modelled"] = json.loads(st["linear"].attrs["not_modelled"])
+        for k in ("run", "point", "k", "seed"):
+            summary[k] = h.read(f"/summary/{k}", "int", (n,))
+        for c, (tail, _) in ROW_COLUMNS.items():
+            summary[c] = h.read(f"/summary/{c}", "float", (n,) + tail)
+        summary["status"] = h.read("/summary/status", "str", (n,))
+        for key in keys:
+            summary[key] = h.read(f"/summary/{key}", None, (n,))
+        stats = {c: {s: h.read(f"/stats/{c}/{s}", "float", (P,) + ROW_COLUMNS[c][0])
+                     for s in STATS} for c in ROW_COLUMNS}
+        stats["n"] = h.read("/stats/n", "real", (P,))
+        for key in keys:
+            stats[key] = h.read(f"/stats/{key}", None, (P,))
+        linear = {c: h.read(f"/stats/linear/{c}", "float", (P,) + ROW_COLUMNS[c][0])
+                  for c in LINEAR}
+        linear["reason"] = _json(h, "/stats/linear", "reason")
+        linear["not_modelled"] = _json(h, "/stats/linear", "not_modelled")
         series_stats = {}
-        if "series" in st:
-            for p, g in st["series"].items():
-                if "t" not in g:
+        g = h.group("/stats/series", required=False)
+        if g is not None:
+            for p in list(g):
+                gp = f"/stats/series/{p}"
+                if not p.isdigit() or int(p) >= P:
+                    h.fail(gp, f"a grid point 0 .. {P - 1}")
+                if not h.has(gp + "/t"):
                     continue
-                d = {"t": g["t"][()]}
+                T = h.dataset(gp + "/t", "float", (None,)).shape[0]
+                d = {"t": h.read(gp + "/t", "float", (T,))}
                 for q in SERIES:
-                    d[q] = {s: g[q][s][()] for s in STATS}
-                if "linear" in g:
-                    d["linear"] = {q: g["linear"][q][()] for q in g["linear"]}
+                    d[q] = {s: h.read(f"{gp}/{q}/{s}", "float",
+                                      (T,) + _SERIES_TAILS.get(q, ())) for s in STATS}
+                if h.has(gp + "/linear"):
+                    d["linear"] = {q: h.read(f"{gp}/linear/{q}", "float",
+                                             (T,) + _SERIES_TAILS.get(q, ()))
+                                   for q in h.group(gp + "/linear") if q in SERIES}
                 series_stats[int(p)] = d
-        units = {k: d.attrs.get("units", "") for k, d in f["summary"].items()}
-        written = {k: json.loads(f["summary"][k].attrs["written"]) for k in attrs["keys"]}
+        units = {k: h.attr(f"/summary/{k}", "units", required=False, default="")
+                 for k in h.group("/summary")}
+        written = {}
+        for k in keys:
+            w = _json(h, f"/summary/{k}", "written")
+            if not isinstance(w, list):
+                h.fail(f"/summary/{k}@written", "a JSON list of the values as written")
+            written[k] = w
     return {"attrs": attrs, "summary": summary, "stats": stats, "linear": linear,
             "series_stats": series_stats, "units": units, "written": written}
+
+
+def _json(h, path, name):
+    """The JSON value of the text attribute ``name`` of ``path`` (one line if it is not)."""
+    text = h.attr(path, name, "str")
+    try:
+        return json.loads(text)
+    except ValueError:
+        where = f"{path.rstrip('/')}@{name}" if path != "/" else f"/@{name}"
+        h.fail(where, "JSON text")
