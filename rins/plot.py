@@ -14,7 +14,9 @@ One page of six panels over time [h], units on every axis:
 6. the turntable's gimbal angles [deg] (outer, inner).
 
 Written with matplotlib's Agg backend (no screen needed) as PNG, PDF or SVG by the
-suffix of the output, or as one self-contained HTML page with the PNG embedded.
+suffix of the output, or as one self-contained HTML page with the PNG embedded. What the
+user wrote (the file name in the HTML page, the scenario name in the title) is shown as
+text: HTML-escaped in the page, drawn without mathtext in the figure.
 """
 import base64
 import io
@@ -104,6 +106,19 @@ def figure(path):
     return fig
 
 
+def html_page(dataset, png):
+    """The self-contained HTML page of a figure: the PNG bytes ``png`` embedded, titled by
+    the file name of ``dataset``, which is the user's text and so escaped (a file named
+    ``<img src=x onerror=alert(1)>.h5`` is shown as that text, never run as markup)."""
+    import html
+    name = html.escape(Path(dataset).name, quote=True)
+    img = base64.b64encode(png).decode("ascii")
+    return ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>"
+            f"{name}</title></head><body><h1>{name}</h1>"
+            f"<img alt='navigation errors of {name}' src='data:image/png;base64,{img}'>"
+            "</body></html>\n")
+
+
 def write_report(dataset, out, force=False):
     """Write the figure of ``dataset`` to ``out`` (.png, .pdf, .svg or .html) atomically;
     ValueError (one line) for a bad suffix or an existing ``out`` without ``force``."""
@@ -126,11 +141,7 @@ def write_report(dataset, out, force=False):
             if out.suffix.lower() == ".html":
                 buf = io.BytesIO()
                 fig.savefig(buf, format="png", dpi=110)
-                img = base64.b64encode(buf.getvalue()).decode("ascii")
-                f.write(("<!DOCTYPE html><html><head><meta charset='utf-8'><title>"
-                         f"{Path(dataset).name}</title></head><body><h1>{Path(dataset).name}"
-                         f"</h1><img alt='navigation errors' src='data:image/png;base64,{img}'>"
-                         "</body></html>\n").encode())
+                f.write(html_page(dataset, buf.getvalue()).encode())
             else:
                 fig.savefig(f, format=out.suffix.lower()[1:], dpi=110)
         share(tmp)

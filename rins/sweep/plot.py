@@ -22,8 +22,10 @@ PANELS = (("horizontal position error", "m", "final_horizontal", None, 1.0, "hor
 
 
 def _text(name):
-    """A name as plain text in a figure: '$' would start a mathtext formula."""
-    return name.replace("$", r"\$")
+    """A name (or a key, a value as written) as plain text in a figure: '$' would start a
+    mathtext formula."""
+    return str(name).replace("$", r"\$")
+
 
 def _pick(a, comp):
     a = np.asarray(a, dtype=float)
@@ -84,15 +86,16 @@ def _grid(fig, ax, data):
     groups = {}
     for p in range(P):
         groups.setdefault(tuple(idx[p][1:]), []).append(p)
-    fig.suptitle(f"{_text(a['name'])}: final errors against {key} over {a['runs_per_point']} "
-                 "Monte Carlo run(s) per point")
+    fig.suptitle(f"{_text(a['name'])}: final errors against {_text(key)} over "
+                 f"{a['runs_per_point']} Monte Carlo run(s) per point")
     for x, (title, yunit, col, comp, factor, _) in zip(ax.ravel(), PANELS):
         for g, (rest, pts) in enumerate(sorted(groups.items())):
             pts = sorted(pts, key=lambda p: idx[p][0])
             xs = x_vals[[idx[p][0] for p in pts]]
             s = {name: _pick(st[col][name][pts], comp) * factor
                  for name in ("mean", "std", "p5", "p50", "p95")}
-            label = ", ".join(f"{k} = {data['written'][k][i]}" for k, i in zip(keys[1:], rest))
+            label = ", ".join(f"{_text(k)} = {_text(data['written'][k][i])}"
+                              for k, i in zip(keys[1:], rest))
             c = f"C{g % 10}"
             x.plot(xs, s["mean"], "o-", color=c, label=f"mean{' ' + label if label else ''}")
             x.fill_between(xs, s["mean"] - s["std"], s["mean"] + s["std"], color=c,
@@ -109,9 +112,9 @@ def _grid(fig, ax, data):
                     x.plot(xs, s["mean"] - sg, ":", color="k", lw=1.2)
         x.set_title(title)
         x.set_ylabel(f"final {title} [{yunit}]")
-        x.set_xlabel(f"{key} [{unit}]" if unit else key)
+        x.set_xlabel(_text(f"{key} [{unit}]" if unit else key))
         if ticks is not None:
-            x.set_xticks(x_vals, ticks)
+            x.set_xticks(x_vals, [_text(t) for t in ticks])
         x.legend(loc="best", fontsize=8)
 
 

@@ -34,3 +34,12 @@ def test_sweep_file_refused(sweep, tmp_path, capsys, cls, command):
 def test_good_sweep_file_reads(sweep, tmp_path, capsys):
     assert main(["sweep", str(sweep), "--summary"]) == 0
     assert main(["plot", str(sweep), "-o", str(tmp_path / "r.png")]) == 0
+
+
+def test_mathtext_in_the_name_is_drawn_as_text(sweep, tmp_path):
+    import h5py
+    p = tmp_path / "m.h5"
+    p.write_bytes(sweep.read_bytes())
+    with h5py.File(p, "a") as f:
+        f.attrs["name"] = "$\\frac{a$"
+    assert main(["plot", str(p), "-o", str(tmp_path / "m.png")]) == 0
