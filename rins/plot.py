@@ -14,13 +14,14 @@ One page of six panels over time [h], units on every axis:
 6. the turntable's gimbal angles [deg] (outer, inner).
 
 Written with matplotlib's Agg backend (no screen needed) as PNG, PDF or SVG by the
-suffix of the output, or as one self-contained HTML page with the PNG embedded.
+suffix of the output, or as one self-contained HTML page with the PNG embedded. What the
+user wrote (the file name in the HTML page, the scenario name in the title) is shown as
+text: HTML-escaped in the page, drawn without mathtext in the figure.
 """
 import base64
 import io
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 from .constants import ARCSEC_RAD, NMI_M
@@ -29,21 +30,22 @@ SUFFIXES = (".png", ".pdf", ".svg", ".html")
 
 
 def _series(path):
-    """The arrays the figure needs, read from dataset ``path``; ValueError (one line) when
-    the file is not a rins dataset with /error and /truth."""
-    try:
-        f = h5py.File(path, "r")
-    except OSError as e:
-        raise ValueError(f"dataset '{path}': cannot be read as HDF5 ({' '.join(str(e).split())})")
-    with f:
+    """The arrays the figure needs, read from dataset ``path`` through the guarded reader
+    (``rins.io.hdf5``), each checked (float64, as long as its group's t, the layout's
+    width); ValueError (one line: a ``rins.dataset.DatasetFormatError``) when the file is
+    not a rins dataset with /error and /truth."""
+    from .dataset import _WIDTH
+    from .io.hdf5 import open_hdf5
+    with open_hdf5(path) as h:
         for g in ("error", "truth"):
-            if g not in f:
-                raise ValueError(f"dataset '{path}' has no /{g}: not a rins run dataset")
-        e, tr = f["error"], f["truth"]
-        out = {k: e[k][()] for k in ("t", "phi", "dv", "dh", "euler", "north", "east",
-                                     "horizontal")}
-        out["angles"] = tr["turntable_angles"][()]
-        out["name"] = str(f.attrs.get("name", Path(path).stem))
+            if not h.has(f"/{g}"):
+                h.fail(f"/{g}", "a group of a rins run dataset (it is missing)")
+        n = h.dataset("/error/t", "f8", (None,)).shape[0]
+        out = {k: h.read(f"/error/{k}", "f8", (n,) + ((_WIDTH[k],) if k in _WIDTH else ()))
+               for k in ("t", "phi", "dv", "dh", "euler", "north", "east", "horizontal")}
+        out["angles"] = h.read("/truth/turntable_angles", "f8", (n, 2))
+        name = h.attr("/", "name", required=False)
+        out["name"] = name if isinstance(name, str) else Path(path).stem
     return out
 
 
@@ -104,6 +106,19 @@ def figure(path):
     return fig
 
 
+def html_page(dataset, png):
+    """The self-contained HTML page of a figure: the PNG bytes ``png`` embedded, titled by
+    the file name of ``dataset``, which is the user's text and so escaped (a file named
+    ``<img src=x onerror=alert(1)>.h5`` is shown as that text, never run as markup)."""
+    import html
+    name = html.escape(Path(dataset).name, quote=True)
+    img = base64.b64encode(png).decode("ascii")
+    return ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>"
+            f"{name}</title></head><body><h1>{name}</h1>"
+            f"<img alt='navigation errors of {name}' src='data:image/png;base64,{img}'>"
+            "</body></html>\n")
+
+
 def write_report(dataset, out, force=False):
     """Write the figure of ``dataset`` to ``out`` (.png, .pdf, .svg or .html) atomically;
     ValueError (one line) for a bad suffix or an existing ``out`` without ``force``."""
@@ -126,11 +141,7 @@ def write_report(dataset, out, force=False):
             if out.suffix.lower() == ".html":
                 buf = io.BytesIO()
                 fig.savefig(buf, format="png", dpi=110)
-                img = base64.b64encode(buf.getvalue()).decode("ascii")
-                f.write(("<!DOCTYPE html><html><head><meta charset='utf-8'><title>"
-                         f"{Path(dataset).name}</title></head><body><h1>{Path(dataset).name}"
-                         f"</h1><img alt='navigation errors' src='data:image/png;base64,{img}'>"
-                         "</body></html>\n").encode())
+                f.write(html_page(dataset, buf.getvalue()).encode())
             else:
                 fig.savefig(f, format=out.suffix.lower()[1:], dpi=110)
         share(tmp)

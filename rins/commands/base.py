@@ -254,17 +254,15 @@ def check_budget(est, out, args, hint):
 
 
 def stored_scenario(path):
-    """The scenario stored in the rins file at ``path`` (its ``scenario`` attribute), for
-    an estimate before the work; None when the file cannot tell (the command's reader
-    then says why, in one line)."""
-    import h5py
-    from ..config import parse_scenario
+    """The scenario stored in the rins dataset at ``path``, for an estimate before the
+    work, read through the guarded reader (``rins.dataset.open_dataset``; a logged
+    trajectory from the dataset's own copy, never the file it names); None when the file
+    cannot tell (the command's reader then says why, in one line)."""
+    from ..dataset import open_dataset, stored_scenario as read
     try:
-        with h5py.File(path, "r") as f:
-            text = f.attrs["scenario"]
-        return parse_scenario(text if isinstance(text, str) else text.decode(),
-                              source=str(path))
-    except Exception:               # not a rins file, a damaged one: for the reader to say
+        with open_dataset(path) as h:
+            return read(h)
+    except Exception:               # not a rins dataset, a damaged one: for the reader to say
         return None
 
 
