@@ -19,11 +19,12 @@ temporary file left. The commands:
   how many were kept) and end with exit 0 and the same SWEEP.h5 statistics as an
   uninterrupted sweep, with no journal left.
 
-Prints the counts; exits 1 on any bad trial. The first EARLIEST = 0.15 s cover the
-interpreter's own start-up, before any rins code runs (50 ms for ``python -c "import
-rins.cli"`` here, more under load): a signal there takes the default action (SIGTERM ends
-the process, SIGINT raises in Python's own imports), which writes nothing either, but not
-with the one line this tool checks for.
+Prints the counts; exits 1 on any bad trial. The signals come after the interpreter's
+own start-up, before any rins code runs: ``EARLIEST`` = 0.15 s, or the time of ``python
+-c "import rins.cli"`` measured at the start when longer (50 ms on a quiet machine, more
+under load). A signal there takes the default action (SIGTERM ends the process, SIGINT
+raises in Python's own imports: "Fatal Python error: init_import_site"), which writes
+nothing either, but not with the one line this tool checks for.
 """
 import argparse
 import os
@@ -119,6 +120,16 @@ def trial(folder, cmd, sig, delay, reference=None):
     return "interrupted", ""
 
 
+def _start_up():
+    """[s] the slowest of three ``python -c "import rins.cli"``: until then no rins code runs."""
+    times = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-c", "import rins.cli"], check=True)
+        times.append(time.perf_counter() - t0)
+    return max(times)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--command", choices=("run", "filter", "sweep"), default="run")
@@ -129,6 +140,7 @@ def main(argv=None):
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         cmd = setup(a.command, folder)
+        earliest = max(EARLIEST, _start_up())
         t0 = time.perf_counter()
         subprocess.run(cmd, cwd=folder, check=True, capture_output=True)   # warms the cache
         length = time.perf_counter() - t0
@@ -137,12 +149,12 @@ def main(argv=None):
             os.replace(folder / "keep.h5", folder / "reference.h5")
             reference = _summary(folder / "reference.h5")
         print(f"{a.command}: length {length:.2f} s; signals uniform over "
-              f"[{EARLIEST}, {length:.2f}] s")
+              f"[{earliest:.2f}, {length:.2f}] s")
         bad = 0
         for sig in (signal.SIGINT, signal.SIGTERM):
             counts = {}
             for _ in range(a.trials):
-                outcome, detail = trial(folder, cmd, sig, rng.uniform(EARLIEST, length),
+                outcome, detail = trial(folder, cmd, sig, rng.uniform(earliest, length),
                                         reference)
                 counts[outcome] = counts.get(outcome, 0) + 1
                 if outcome in ("BAD", "LEFTOVER"):
