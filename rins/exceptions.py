@@ -60,3 +60,16 @@ class DatasetFormatError(ValueError):
 
 class NonFiniteResult(ValueError):
     """A run produced a non-finite value: ``str(e)`` names the first time and quantity."""
+
+
+class ResourceLimit(MemoryError):
+    """A computation refused before it starts because what it would hold in memory is
+    above the limit the caller set; ``str(e)`` is one line: the estimate, the limit and
+    what to do (``rins.simulation.simulate``, ``rins.montecarlo.simulate_batch``)."""
+
+
+def check_memory(what, need, limit, advice):
+    """Raise ``ResourceLimit`` when ``need`` bytes are above ``limit`` bytes."""
+    if need > limit:
+        raise ResourceLimit(f"{what} would hold about {need / 2**30:.3g} GiB in memory, above "
+                            f"max_memory = {limit / 2**30:.3g} GiB; {advice}")

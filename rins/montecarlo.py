@@ -35,13 +35,13 @@ import numpy as np
 
 from .core import batch as B
 from .core.strapdown import STATE_SIZE, VERTICAL_MODES
-from .exceptions import ScenarioError
+from .exceptions import ScenarioError, check_memory
 from .nav.error_series import navigation_errors
 from .nav.state import initial_state
 from .rotations import quat_conj, quat_multiply
 from .sensors import SensorModel
 from .sensors.processes import gm_components
-from .simulation import build_truth
+from .simulation import MAX_MEMORY, build_truth
 
 BATCH_KEY = 100          # spawn key of the batch streams (beside SensorModel's STREAMS)
 DEFAULT_CHUNK = 1 << 14  # samples per kernel call (results do not depend on it)
@@ -202,14 +202,17 @@ class BatchPlan:
         return np.concatenate([g.rows(row) for g in self.groups])
 
 
-def simulate_batch(sc, seeds, *, threads=2, chunk_size=DEFAULT_CHUNK, series=True):
+def simulate_batch(sc, seeds, *, threads=2, chunk_size=DEFAULT_CHUNK, series=True,
+                   max_memory=MAX_MEMORY):
     """Run scenario ``sc`` once per seed in the batched kernel; a ``BatchResult``.
 
     seeds: a sequence of ints (one trajectory each) or an int K (seeds sc.seed ..
     sc.seed + K - 1); threads: how many threads share the trajectories (1 or 2 on this
     machine's two cores); chunk_size: samples per kernel call; series: keep every output
-    row's errors (K x n_out x 15 floats) or only the final and peak ones. Raises
-    ScenarioError for a scenario outside the scope (module docstring).
+    row's errors (K x n_out x 15 floats) or only the final and peak ones; max_memory
+    [B]: a batch whose series and chunk buffers would hold more is refused before it
+    starts (``rins.exceptions.ResourceLimit``). Raises ScenarioError for a scenario
+    outside the scope (module docstring).
     """
     t_start = time.perf_counter()
     check_scope(sc)
@@ -221,6 +224,10 @@ def simulate_batch(sc, seeds, *, threads=2, chunk_size=DEFAULT_CHUNK, series=Tru
     K = seeds.size
     n_steps, every = sc.n_steps, sc.output_every
     m = max(1, min(int(chunk_size), n_steps))
+    # the series (K x n_out x 15) and, per trajectory, four (m, 3) increment buffers
+    check_memory("simulate_batch", K * ((sc.n_out if series else 2) * 15 * 8 + m * 12 * 8),
+                 max_memory, "fewer seeds, series=False, a shorter chunk_size or duration, "
+                 "or raise max_memory")
     plan = BatchPlan(sc, seeds, threads, m // every + 2)
     earth, ref, vertical, shared = plan.earth, plan.ref, plan.vertical, plan.shared
     post = _Errors(sc, plan.truth, earth, ref, seeds, n_steps // every + 1, series)

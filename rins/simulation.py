@@ -15,6 +15,7 @@ import numpy as np
 
 from . import earth as _earth
 from .aiding import streams as aiding_streams
+from .exceptions import check_memory
 from .core.strapdown import STATE_SIZE, VERTICAL_MODES, mechanize
 from .core.strapdown_nsample import mechanize_nsample
 from .nav.coning import FAMILIES
@@ -109,8 +110,15 @@ def build_truth(sc):
     return ChebyshevTruth(vehicle, turntable, sc.dt, sc.duration, seed=sc.seed), earth
 
 
+#: B per output row a ``Result`` held whole costs: the mechanization's rows (10), truth,
+#: nav and error series (15 + 15 + 14) and the post-processing's temporaries
+RESULT_ROW_BYTES = (10 + 44 + 20) * 8
+#: the default ``max_memory`` of ``simulate`` and ``simulate_batch`` [B]
+MAX_MEMORY = 8 * 2**30
+
+
 def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, read_ahead=True,
-             threads=2, sink=None, aiding_sink=None):
+             threads=2, sink=None, aiding_sink=None, max_memory=MAX_MEMORY):
     """Run scenario ``sc`` (a ``rins.config.Scenario``) and return a ``Result``.
 
     chunk_size: samples per kernel call (results do not depend on it);
@@ -126,10 +134,17 @@ def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, rea
     the run makes them (``rins.dataset.DatasetWriter.sink``); the ``Result`` then holds
     only the rows its summary needs (``Result.rows``), so that memory does not depend
     on the number of output rows. The rows are the same bits either way.
+    max_memory: [B] a run without a sink whose ``Result`` would hold more (its output
+    rows, ``RESULT_ROW_BYTES`` each) is refused before it starts (``ResourceLimit``).
     aiding_sink: optional callable ``(sensor, block)`` receiving the aiding streams of
     ``sc.aiding`` (``rins.aiding.streams``) after the run; without it they are gathered
     into ``Result.aiding``.
     """
+    if sink is None:
+        check_memory("simulate", sc.n_out * RESULT_ROW_BYTES, max_memory,
+                     f"pass a sink (rins.dataset.DatasetWriter.sink) to stream the "
+                     f"{sc.n_out} output rows to a file, lower output.rate or duration, or "
+                     "raise max_memory")
     timing = {}
     t_start = time.perf_counter()
     dt = sc.dt

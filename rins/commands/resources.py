@@ -31,8 +31,9 @@ BASE_MEMORY = 250 * 2**20        # B: interpreter, libraries, kernels, chunk buf
 FILE_DISK = 512 * 2**10          # B: an HDF5 file's own: metadata, scales, the scenario
 STREAM_MEMORY = 100 * 2**20      # B: output blocks being post-processed and encoded
 READ_AHEAD_MEMORY = 80 * 2**20   # B: three 2^18-sample blocks of 9 channels (general path)
-# B per output row held in memory: the mechanization's rows (10), truth, nav and error
-# series (15 + 15 + 14) and the post-processing's temporaries
+# B per output row of a ``Result`` held whole: ``rins.simulation.RESULT_ROW_BYTES``, the
+# library's own check, repeated (a test holds them equal) so that estimating imports no
+# numba
 ROW_MEMORY = (10 + 44 + 20) * 8
 ROW_DISK = 44 * 8                # B per output row: /truth, /nav, /error, uncompressed
 IMU_SAMPLE_DISK = (4 * 3 + 1) * 8   # B per IMU sample: dtheta_true, dv_true, dtheta, dv, t

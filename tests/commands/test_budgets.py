@@ -71,3 +71,27 @@ def test_a_long_command_says_so_first(tmp_path, monkeypatch, capsys):
     assert main(["run", str(ROTATING), "--set", "duration=60 s", "-o", "o.h5"]) == 0
     err = capsys.readouterr().err
     assert "rins: note: the command will take about" in err
+
+
+def test_the_api_refuses_a_result_it_could_not_hold(tmp_path):
+    # rins.simulate and simulate_batch passed 3 GB unchecked: now the estimate, before
+    # any work (the refusal comes at once, nothing is simulated)
+    from rins import simulate
+    from rins.dataset import DatasetWriter
+    from rins.exceptions import ResourceLimit
+    from rins.montecarlo import simulate_batch
+    from rins.simulation import RESULT_ROW_BYTES
+    assert RESULT_ROW_BYTES == R.ROW_MEMORY                 # the command's figure is the API's
+    sc = load_scenario(ROTATING, ["duration=1000 h", "output.rate=10 Hz"])
+    # 36 000 001 rows of 592 B: 19.8 GiB
+    with pytest.raises(ResourceLimit, match="simulate would hold about 19.8 GiB"):
+        simulate(sc, max_memory=2**30)
+    with pytest.raises(ResourceLimit, match="pass a sink"):
+        simulate(load_scenario(ROTATING, ["duration=100000 h"]))
+    static = load_scenario(SCENARIOS / "paper-3.1-static.yaml", ["duration=1000 h"])
+    with pytest.raises(ResourceLimit, match="simulate_batch would hold"):
+        simulate_batch(static, 100_000)
+    # a sink streams the rows: no limit on them
+    short = load_scenario(ROTATING, ["duration=60 s"])
+    with DatasetWriter(tmp_path / "o.h5", short) as w:
+        simulate(short, sink=w.sink, max_memory=1)
