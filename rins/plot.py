@@ -121,7 +121,8 @@ def html_page(dataset, png):
 
 def write_report(dataset, out, force=False):
     """Write the figure of ``dataset`` to ``out`` (.png, .pdf, .svg or .html) atomically;
-    ValueError (one line) for a bad suffix or an existing ``out`` without ``force``."""
+    ValueError (one line) for a bad suffix or an existing ``out`` without ``force``, and
+    FileExistsError for one that appeared while the figure was drawn."""
     import os
     import tempfile
     from .dataset import share
@@ -145,7 +146,13 @@ def write_report(dataset, out, force=False):
             else:
                 fig.savefig(f, format=out.suffix.lower()[1:], dpi=110)
         share(tmp)
-        os.replace(tmp, out)
+        if force:
+            os.replace(tmp, out)
+        else:
+            # another report made meanwhile is not replaced: a hard link fails on an
+            # existing name (FileExistsError), where a rename would replace it
+            os.link(tmp, out)
+            os.unlink(tmp)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise

@@ -51,3 +51,22 @@ def test_a_name_with_dollars_is_drawn_as_text(run_cli, tmp_path):
     r = run_cli("plot", tmp_path / "d.h5", "-o", tmp_path / "d.png")
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "d.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_report_made_meanwhile_is_not_replaced(tmp_path, dataset, monkeypatch, capsys):
+    # two `rins plot`s on one output: the second silently replaced the first
+    from rins import plot
+    from rins.cli import main
+    out = tmp_path / "r.png"
+    real = plot.figure
+
+    def slow(path):               # the other command writes its report meanwhile
+        fig = real(path)
+        out.write_bytes(b"the first report")
+        return fig
+    monkeypatch.setattr(plot, "figure", slow)
+    assert main(["plot", str(dataset), "-o", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "cannot write" in err and str(out) in err, err
+    assert out.read_bytes() == b"the first report"
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith("r.")) == ["r.png"]
