@@ -59,6 +59,7 @@ existing file is only replaced when ``force`` is given.
 It is one module of ~800 lines on purpose: the layout, the chunk encoder, the writer
 threads and the reader are one file format, changed together.
 """
+import io
 import os
 import queue
 import struct
@@ -365,6 +366,10 @@ class DatasetWriter:
     ``path``; with one, the temporary file is closed and removed.
 
     ``imu``: also create /imu and accept full-rate chunks through ``imu_sink``.
+    ``memory``: build the file in memory and write its bytes at the end, in plain
+    writes, for a small file written in one go (``rins filter``'s estimate): a full disk
+    is then one OSError of those writes, where HDF5's own writes fail as RuntimeErrors
+    and a file closed after them can bring the process down.
     ``before_commit``: called after the file is complete and before the rename; what it
     raises removes the temporary file and leaves ``path`` as it was (``rins run`` passes
     its signal guard's check).
@@ -372,11 +377,12 @@ class DatasetWriter:
 
     before_commit = None
 
-    def __init__(self, path, scenario, *, force=False, imu=False):
+    def __init__(self, path, scenario, *, force=False, imu=False, memory=False):
         self.path = Path(path)
         self.scenario = scenario
         self.force = force
         self.imu = imu
+        self._memory = io.BytesIO() if memory else None
         self._tmp = None
         self._f = None
         self._writer = None
@@ -390,7 +396,8 @@ class DatasetWriter:
         os.close(fd)
         self._tmp = Path(tmp)
         try:
-            self._f = h5py.File(self._tmp, "w", track_order=False)
+            self._f = h5py.File(self._tmp if self._memory is None else self._memory, "w",
+                                track_order=False)
             self._layout()
             self._writer = _ChunkWriter()
             for key, ds in self._datasets:
@@ -582,6 +589,9 @@ class DatasetWriter:
             f, self._f = self._f, None
             try:
                 f.close()
+                if self._memory is not None and not quiet:
+                    with open(self._tmp, "wb") as out:       # OSError on a full disk
+                        out.write(self._memory.getbuffer())
             except Exception:
                 # discarding: a close that cannot flush (full disk) must not hide the
                 # error that ended the run; the file goes anyway

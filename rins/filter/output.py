@@ -44,7 +44,7 @@ def write_estimate(path, result, *, force=False, before_commit=None, dataset="")
     """Write a ``rins.filter.FilterResult`` atomically to ``path``."""
     from ..simulation import OutputBlock
     sc = replace(result.scenario, aiding=None)    # the streams stay in the input file
-    w = DatasetWriter(path, sc, force=force)
+    w = DatasetWriter(path, sc, force=force, memory=True)
     w.before_commit = before_commit
     with w:
         w.sink(OutputBlock(0, result.t, result.truth, result.nav, result.error))

@@ -129,3 +129,39 @@ def test_an_io_error_of_a_file_is_not_blamed_on_standard_output(monkeypatch, cap
     assert main(["theory", str(ROTATING)]) == 1
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "Input/output error" in err and "standard output" not in err
+
+
+@pytest.fixture
+def full_disk(tmp_path):
+    """A folder on a 300 KiB tmpfs (root only; skipped where mounting is not allowed)."""
+    import subprocess
+    folder = tmp_path / "full"
+    folder.mkdir()
+    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "size=300k", "tmpfs",
+                                            str(folder)], capture_output=True).returncode:
+        pytest.skip("needs root and a tmpfs mount")
+    try:
+        yield folder
+    finally:
+        subprocess.run(["umount", str(folder)], capture_output=True)
+
+
+def test_a_full_disk_under_the_filter_is_one_line_and_nothing_written(full_disk, tmp_path,
+                                                                       monkeypatch, capsys):
+    # before: 133 lines of h5py's tracebacks, then SIGSEGV (or SIGBUS) at the close
+    from rins.cli import main
+    from rins.commands import resources
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", str(SCENARIOS / "filter-static.yaml"), "--set", "duration=10 min",
+                 "--imu", "-o", "d.h5", "-q"]) == 0
+    # the estimate (an upper bound) would refuse the disk first: the disk fills meanwhile
+    real = resources.estimate_filter
+    monkeypatch.setattr(resources, "estimate_filter",
+                        lambda *a: resources.Estimate(real(*a).memory, 0.0, 1, 1.0))
+    (full_disk / "keep.h5").write_bytes(b"kept" * 1000)
+    capsys.readouterr()
+    status = main(["filter", "d.h5", "-o", str(full_disk / "keep.h5"), "--force", "-q"])
+    err = capsys.readouterr().err
+    assert status == 1 and err.count("\n") == 1 and "No space left on device" in err, err
+    assert (full_disk / "keep.h5").read_bytes() == b"kept" * 1000
+    assert sorted(p.name for p in full_disk.iterdir()) == ["keep.h5"]
