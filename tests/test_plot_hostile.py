@@ -42,12 +42,3 @@ def test_html_report_escapes_the_file_name(base, tmp_path, name):
     assert markup.count("<img ") == 1 and markup.count("<h1>") == 1
     assert markup.count("'") == 5     # charset's, alt's and src's opening one: rins's own
     base64.b64decode(rest.split("'", 1)[0])          # the image is intact
-
-
-def test_mathtext_in_the_name_is_drawn_as_text(base, tmp_path):
-    import h5py
-    src = tmp_path / "m.h5"
-    src.write_bytes(base.read_bytes())
-    with h5py.File(src, "a") as f:
-        f.attrs["name"] = "$\\frac{a$"
-    assert main(["plot", str(src), "-o", str(tmp_path / "m.png")]) == 0

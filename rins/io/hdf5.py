@@ -190,17 +190,23 @@ class HDF5File:
         except Exception:                # noqa: BLE001 - a name HDF5 cannot parse
             return False
 
-    def group(self, path, required=True):
-        """The h5py Group at ``path`` (None when absent and not ``required``)."""
+    def _member(self, path, kind, required):
+        """The h5py object at ``path``, a 'group' or a 'dataset' as ``kind`` says (None
+        when absent and not ``required``)."""
         import h5py
         if not self.has(path):
             if not required:
                 return None
-            self.fail(path, "a group (it is missing)")
-        g = self.file[path]
-        if not isinstance(g, h5py.Group):
-            self.fail(path, "a group (it is a dataset)")
-        return g
+            self.fail(path, f"a {kind} (it is missing)")
+        obj = self.file[path]
+        want, other = (h5py.Group, "dataset") if kind == "group" else (h5py.Dataset, "group")
+        if not isinstance(obj, want):
+            self.fail(path, f"a {kind} (it is a {other})")
+        return obj
+
+    def group(self, path, required=True):
+        """The h5py Group at ``path`` (None when absent and not ``required``)."""
+        return self._member(path, "group", required)
 
     def dataset(self, path, kind="float", shape=None, required=True):
         """The h5py Dataset at ``path``, checked: ``kind`` one of 'f8' (float64, as rins
@@ -208,15 +214,9 @@ class HDF5File:
         (text), or None (any);
         ``shape`` a tuple of sizes with None for any size (None: any shape). None when
         absent and not ``required``."""
-        import h5py
-        if not self.has(path):
-            if not required:
-                return None
-            self.fail(path, "a dataset (it is missing)")
-        ds = self.file[path]
-        if not isinstance(ds, h5py.Dataset):
-            self.fail(path, "a dataset (it is a group)")
-        self.check(ds, kind, shape)
+        ds = self._member(path, "dataset", required)
+        if ds is not None:
+            self.check(ds, kind, shape)
         return ds
 
     def check(self, ds, kind="float", shape=None):
