@@ -137,3 +137,43 @@ def test_a_stopped_sweep_resumes_with_only_its_missing_runs(tmp_path, long_sweep
     # the same file as the uninterrupted sweep's (one process), byte for byte
     assert _contents(out) == _contents(ref)
     assert out.read_bytes() == ref.read_bytes()
+
+
+def _pool(pid):
+    """The pids of the processes below ``pid`` (its pool workers and fork server)."""
+    out = subprocess.run(["ps", "-o", "pid=,ppid=", "-e"], capture_output=True, text=True).stdout
+    parent = {int(a): int(b) for a, b in (line.split() for line in out.splitlines())}
+    below, grew = set(), True
+    while grew:
+        new = {p for p, pp in parent.items() if (pp == pid or pp in below) and p not in below}
+        grew = bool(new)
+        below |= new
+    return below
+
+
+def test_a_killed_worker_keeps_the_finished_runs_and_leaves_no_process(tmp_path, long_sweep):
+    # the fork server forks the workers: theirs are its children
+    sc, ref = long_sweep
+    out = tmp_path / "out.h5"
+    cmd = [sys.executable, "-m", "rins.cli", "sweep", str(sc), "--workers", "2", "-o", str(out)]
+    p = subprocess.Popen(cmd + ["-q"], stderr=subprocess.PIPE, text=True)
+    t0 = time.monotonic()
+    while _journal_runs(out) < 2 and p.poll() is None and time.monotonic() - t0 < 120:
+        time.sleep(0.02)
+    pool = _pool(p.pid)
+    server = [q for q in pool if b"forkserver" in open(f"/proc/{q}/cmdline", "rb").read()]
+    assert len(server) == 1, pool
+    os.kill(min(_pool(server[0])), signal.SIGKILL)   # a worker: a child of the fork server
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 1, err
+    kept = _journal_runs(out)
+    assert err.count("\n") == 1 and "a worker process ended abruptly" in err, err
+    assert f"{kept} of 12 runs kept" in err and not out.exists()
+    time.sleep(0.5)
+    alive = [q for q in pool if os.path.exists(f"/proc/{q}") and
+             "zombie" not in open(f"/proc/{q}/status").read().lower()]
+    assert alive == [], alive
+    again = subprocess.run(cmd, capture_output=True, text=True)
+    assert again.returncode == 0, again.stderr
+    with h5py.File(out, "r") as a, h5py.File(ref, "r") as b:
+        assert np.array_equal(a["summary/final_dlat"][()], b["summary/final_dlat"][()])
