@@ -161,7 +161,9 @@ def test_a_killed_worker_keeps_the_finished_runs_and_leaves_no_process(tmp_path,
     while _journal_runs(out) < 2 and p.poll() is None and time.monotonic() - t0 < 120:
         time.sleep(0.02)
     pool = _pool(p.pid)
-    server = [q for q in pool if b"forkserver" in open(f"/proc/{q}/cmdline", "rb").read()]
+    # the server is the parent's child; the workers it forks share its command line
+    server = [q for q in pool if b"forkserver" in open(f"/proc/{q}/cmdline", "rb").read()
+              and q not in set().union(*(_pool(r) for r in pool if r != q))]
     assert len(server) == 1, pool
     os.kill(min(_pool(server[0])), signal.SIGKILL)   # a worker: a child of the fork server
     _, err = p.communicate(timeout=60)
