@@ -60,7 +60,9 @@ def numba_target():
     neither). Hidden for that one import, the probe fails and the loop is chosen; BLAS
     itself stays importable (``np.dot`` in a kernel imports it when it is typed).
     Nothing is hidden when scipy.linalg or the target is loaded already. ``start`` calls
-    it, before any fork: the helper inherits the target instead of loading its own."""
+    it after the fork, in the run and in the helper: each loads its own at the same time
+    (loaded before the fork, the two processes would share its pages copy-on-write and
+    the helper would begin no sooner)."""
     if "numba.np.arraymath" in sys.modules:
         return
     from numba.core.registry import cpu_target
@@ -76,9 +78,14 @@ def numba_target():
 
 def start(sc):
     """The helper process for scenario ``sc`` (an object with ``poll``, ``terminate``,
-    ``wait`` and ``kill``, for ``stop``), or None; numba's target loaded first
+    ``wait`` and ``kill``, for ``stop``), or None; numba's target loaded then
     (``numba_target``)."""
+    helper = _helper(sc)
     numba_target()
+    return helper
+
+
+def _helper(sc):
     if (os.cpu_count() or 1) < 2 or _cached(_mechanization(sc)):
         return None
     if sys.platform.startswith("linux"):
@@ -148,6 +155,7 @@ def _fork(sc):
         null = os.open(os.devnull, os.O_RDWR)
         for fd in (0, 1, 2):
             os.dup2(null, fd)
+        numba_target()
         warm(sc, report=_Reporter(progress_w, claims_r))
         status = 0
     finally:
@@ -450,4 +458,5 @@ def warm(sc, n=1024, report=None):
 
 if __name__ == "__main__":
     from ..config import parse_scenario
+    numba_target()
     warm(parse_scenario(sys.stdin.read(), source="<rins.commands.warmup>"))
