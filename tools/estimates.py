@@ -5,7 +5,7 @@
 Runs each command at three sizes in a child process under GNU time (peak resident
 memory, wall time; a warm numba cache: each case is run once first), computes the
 estimate the command makes of itself just before (same arguments, this machine's speed
-probe of the moment), and prints per case (memory: of its largest process, which is what
+probed by a fresh process, as the command's own), and prints per case (memory: of its largest process, which is what
 GNU time reports; a sweep's estimate of all its processes is that times their number) the estimate, the measurement and their ratio
 for memory and time, and the disk estimate against the file written. The estimates are
 upper bounds of a cost model: the check is that each ratio lies within [1/2, 2] (the
@@ -101,6 +101,16 @@ def cases(folder):
     return out
 
 
+def _probe_as_a_command_would():
+    """This machine's speed factor as a fresh command process measures it (this process,
+    after its own work, can probe differently), set for the estimates made here."""
+    from rins.commands import resources as R
+    out = subprocess.run([sys.executable, "-c", "from rins.commands.resources import "
+                          "speed_factor; print(speed_factor())"], capture_output=True,
+                         text=True, check=True).stdout
+    R.speed_factor.__defaults__[0]["f"] = float(out)
+
+
 def _seconds(text):
     from rins.config.units import parse_quantity
     return parse_quantity(text, "time", "--duration")
@@ -138,6 +148,7 @@ def main(argv=None):
                 continue
             cmd = _rins(*args)
             _measure(cmd, folder)                       # the numba cache warm, the files made
+            _probe_as_a_command_would()
             est = thunk()
             wall, rss = _measure(cmd, folder)
             size = output.stat().st_size if output is not None and output.exists() else 0

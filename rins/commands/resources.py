@@ -18,8 +18,8 @@ epochs, runs), float64 throughout:
 * time: seconds per IMU sample, per output row, per filter update, at the speed of the
   machine the constants were measured on (``SECONDS``), scaled by this machine's speed
   as a short probe measures it now (``speed_factor``: a fixed mix of numpy and Python
-  work, against its time on that machine), with a warm numba cache (a cold one adds the
-  compiling, ``docs/architecture.md``).
+  work, against its time on that machine, and the load average), with a warm numba
+  cache (a cold one adds the compiling, ``docs/architecture.md``).
 
 ``python -m tools.estimates`` runs every command at three sizes and prints each estimate
 against the measured peak RSS and wall time.
@@ -49,23 +49,23 @@ FILTER_BASE_MEMORY = 80 * 2**20  # B: scipy, filterpy, the filter's matrices
 
 #: seconds per unit on the reference machine (the 2-core machine of ``tools.estimates``)
 SECONDS = {
-    "start": 1.2,                 # interpreter, imports, the kernels from the cache, exit
-    "general_start": 0.7,         # the truth generator of a moving vehicle or stepped table
-    "sweep_start": 2.5,           # the workers started, each loading the kernels
-    "sweep_run": 0.5,             # a run's set-up, summary row and journal file
-    "static_sample": 1.8e-7,      # increments, sensors, mechanization of a static base
-    "general_sample": 4.0e-7,     # a moving vehicle or a stepped table: the generator too
-    "imu_sample": 2.0e-7,         # one stored IMU sample (--imu), deflated
-    "row": 5.0e-6,                # one output row: errors, HDF5, deflate
-    "allan_sample": 1.5e-7,       # one sample of the stationary record
-    "allan_row": 2.0e-6,          # one row of its phase records, over every tau
-    "filter_start": 2.5,          # scipy, filterpy, the error-state model
-    "filter_sample": 2.0e-5,      # one IMU sample re-mechanized, covariance steps
-    "filter_update": 1.0e-4,      # one scalar measurement update
-    "mechanize_start": 1.0,       # the record read and the truth rebuilt
-    "mechanize_sample": 3.0e-7,   # one recorded sample read and navigated
-    "plot_row": 2.0e-5,           # one row read and drawn
-    "plot": 2.0,                  # matplotlib's import and the figure's save
+    "start": 0.75,                # interpreter, imports, the kernels from the cache, exit
+    "general_start": 0.44,        # the truth generator of a moving vehicle or stepped table
+    "sweep_start": 0.94,          # the workers started, each loading the kernels
+    "sweep_run": 0.16,            # a run's set-up, summary row and journal file
+    "static_sample": 1.1e-7,      # increments, sensors, mechanization of a static base
+    "general_sample": 2.5e-7,     # a moving vehicle or a stepped table: the generator too
+    "imu_sample": 1.25e-7,        # one stored IMU sample (--imu), deflated
+    "row": 3.1e-6,                # one output row: errors, HDF5, deflate
+    "allan_sample": 9.4e-8,       # one sample of the stationary record
+    "allan_row": 1.25e-6,         # one row of its phase records, over every tau
+    "filter_start": 1.56,         # scipy, filterpy, the error-state model
+    "filter_sample": 1.25e-5,     # one IMU sample re-mechanized, covariance steps
+    "filter_update": 6.25e-5,     # one scalar measurement update
+    "mechanize_start": 0.62,      # the record read and the truth rebuilt
+    "mechanize_sample": 1.9e-7,   # one recorded sample read and navigated
+    "plot_row": 1.25e-5,          # one row read and drawn
+    "plot": 1.25,                 # matplotlib's import and the figure's save
 }
 #: the probe's seconds on the reference machine (``speed_factor``)
 PROBE_REFERENCE_S = 0.004
@@ -93,10 +93,10 @@ class Estimate:
 
 
 def speed_factor(_cache={}):
-    """This machine's time for the probe over the reference machine's (1: as fast; 2: half
-    as fast), measured once per process: the fastest of five runs of a fixed mix of numpy
-    and Python work (~4 ms on the reference machine; the fastest, since the other
-    processes of the moment cannot be foreseen)."""
+    """How much slower than the reference machine, quiet, this machine runs now (1: as
+    fast; 2: half as fast), measured once per process: the fastest of five runs of a
+    fixed mix of numpy and Python work (~4 ms on the reference machine) against the
+    reference's, times ``load_factor`` for the other processes of the moment."""
     if "f" not in _cache:
         import numpy as np
         x = np.linspace(0.0, 1.0, 200_000)
@@ -109,8 +109,21 @@ def speed_factor(_cache={}):
             np.sin(x).sum()
             np.cumsum(x)
             times.append(time.perf_counter() - t0)
-        _cache["f"] = min(times[1:]) / PROBE_REFERENCE_S
+        _cache["f"] = min(times[1:]) / PROBE_REFERENCE_S * load_factor()
     return _cache["f"]
+
+
+def load_factor():
+    """How much slower than on a quiet machine a command runs now: sqrt((load + 1) /
+    cores), at least 1, from the 1-minute load average (the probe's fastest run does not
+    see the other processes; the measured slow-down at load 5 on 2 cores was 1.6-2.2x,
+    which this gives as 1.7)."""
+    import os
+    try:
+        load = os.getloadavg()[0]
+    except OSError:                 # no load average on this platform
+        return 1.0
+    return max(1.0, ((load + 1.0) / (os.cpu_count() or 1)) ** 0.5)
 
 
 def _seconds(**parts):

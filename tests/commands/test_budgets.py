@@ -16,11 +16,11 @@ ROTATING = SCENARIOS / "paper-3.1-rotating.yaml"
 
 @pytest.mark.parametrize("args, phrases", [
     # before, each of these ran silently: for hours, or into gigabytes
-    (["allan", ROTATING, "--duration", "1e6 h"], ("would take about", "--max-time")),
+    (["allan", ROTATING, "--duration", "1e7 h"], ("would take about", "--max-time")),
     (["validate", ROTATING, "--set", "duration=1000 h", "--set", "output.rate=10 Hz"],
      ("of memory", "--max-memory")),
-    (["run", ROTATING, "--set", "duration=1000 h", "-o", "o.h5", "--max-time", "1 min"],
-     ("would take about", "--max-time 1 min")),
+    (["run", ROTATING, "--set", "duration=1000 h", "-o", "o.h5", "--max-time", "10 s"],
+     ("would take about", "--max-time 10 s")),
     (["sweep", "SWEEP", "-o", "s.h5", "--max-memory", "100 MB"], ("processes", "--max-memory")),
     (["sweep", "SWEEP", "-o", "s.h5", "--series", "--max-disk", "1 MB"], ("--max-disk",)),
     (["run", ROTATING, "-o", "o.h5", "--max-time", "soon"], ("--max-time", "soon")),
