@@ -19,7 +19,7 @@ Markov triad ~4 ns).
 Against the kernel before the six loops, interleaved in one process
 (load 1.6), 1 / 2 threads: 20.5 / 11.4 -> 18.5 / 10.7, 44.1 / 23.8 -> 42.2 / 23.1,
 59.0 / 31.0 -> 57.7 / 30.4. With the other core busy, two threads run no faster than one.
-Tried in session 7 and dropped: both sensors' Markov states from one hashed word (ten-bit
+Tried and dropped: both sensors' Markov states from one hashed word (ten-bit
 innovations, six to a word, a field in three integer operations and one multiply-add):
 against the kernel before, interleaved in one process on a slow hour (the machine ran
 these cases 40-60 % slower than above), 1 thread: white noise + Gauss-Markov 43.0 against
