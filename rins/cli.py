@@ -118,7 +118,7 @@ def _drop_stdout():
 
 
 def _dispatch(argv, guard):
-    from .exceptions import ScenarioError
+    from .exceptions import ResourceLimit, ScenarioError
     argv = [str(a) for a in (sys.argv[1:] if argv is None else argv)]
     name = _command_name(argv)
     if name is not None and name not in COMMANDS:
@@ -133,7 +133,8 @@ def _dispatch(argv, guard):
     args.guard = guard
     try:
         return load(args.command).main(args)
-    except (ScenarioError, UsageError) as e:
+    except (ScenarioError, UsageError, ResourceLimit) as e:
+        # ResourceLimit: an API's own memory check (read_dataset, simulate) under a command
         return fail(str(e))
     except KeyboardInterrupt:            # a SIGINT the guard could not catch
         print("rins: interrupted (SIGINT); no output written", file=sys.stderr)

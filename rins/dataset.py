@@ -72,6 +72,7 @@ import h5py
 import numpy as np
 
 from . import __version__
+from .exceptions import MAX_MEMORY, check_memory
 from .exceptions import DatasetFormatError  # noqa: F401 - defined there, raised here
 
 FORMAT = "rins-dataset 2"
@@ -683,22 +684,39 @@ _REQUIRED = {"/truth": ("t",) + STATE_NAMES, "/nav": ("t",) + STATE_NAMES,
              "/error": ("t",) + ERROR_NAMES, "/imu": ("t",) + IMU_NAMES}
 
 
-def read_dataset(path, groups=None):
+def read_dataset(path, groups=None, max_memory=MAX_MEMORY):
     """Read a rins dataset (format 1 or 2) into nested dicts of numpy arrays, one per
     group (attributes under 'attrs'); the label coordinates of format 2 (enu, hpr, ...)
     are left out, so both formats read the same. groups: the groups to read (default
     all). Raises DatasetFormatError (one line naming the file and the path inside it)
     for a file of another format, a file the guarded reader refuses
     (``rins.io.hdf5``) and groups or datasets not of the layout (float64 rows, each
-    group's datasets as long as its ``t``, the widths of the layout)."""
+    group's datasets as long as its ``t``, the widths of the layout); ResourceLimit
+    before reading when the datasets' declared sizes add up to more than
+    ``max_memory`` [B] (a 60 h run at 1 Hz holds about 0.1 GiB)."""
     out = {}
     with open_dataset(path) as h:
         out["attrs"] = h.attrs("/")
-        for gname in h.file:
-            if groups is not None and gname not in groups:
-                continue
+        names = [g for g in h.file if groups is None or g in groups]
+        check_memory(f"reading '{path}'", sum(_declared_bytes(h.file[g]) for g in names),
+                     max_memory, "read fewer groups (read_dataset(path, groups=[...]))")
+        for gname in names:
             out[gname] = _read_group(h, "/" + gname)
     return out
+
+
+def _declared_bytes(obj):
+    """Bytes the datasets under ``obj`` (an h5py Group or Dataset) declare, whole, but
+    the label coordinates (not read)."""
+    if isinstance(obj, h5py.Dataset):
+        return obj.size * obj.dtype.itemsize
+    total = [0]
+
+    def add(name, item):
+        if isinstance(item, h5py.Dataset) and name.rsplit("/", 1)[-1] not in LABEL_DIMS:
+            total[0] += item.size * item.dtype.itemsize
+    obj.visititems(add)
+    return total[0]
 
 
 def _read_group(h, path):

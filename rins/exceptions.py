@@ -68,6 +68,10 @@ class ResourceLimit(MemoryError):
     what to do (``rins.simulation.simulate``, ``rins.montecarlo.simulate_batch``)."""
 
 
+#: the default ``max_memory`` of ``simulate``, ``simulate_batch`` and ``read_dataset`` [B]
+MAX_MEMORY = 8 * 2**30
+
+
 def check_memory(what, need, limit, advice):
     """Raise ``ResourceLimit`` when ``need`` bytes are above ``limit`` bytes."""
     if need > limit:

@@ -15,7 +15,7 @@ import numpy as np
 
 from . import earth as _earth
 from .aiding import streams as aiding_streams
-from .exceptions import check_memory
+from .exceptions import MAX_MEMORY, check_memory
 from .core.strapdown import STATE_SIZE, VERTICAL_MODES, mechanize
 from .core.strapdown_nsample import mechanize_nsample
 from .nav.coning import FAMILIES
@@ -113,8 +113,6 @@ def build_truth(sc):
 #: B per output row a ``Result`` held whole costs: the mechanization's rows (10), truth,
 #: nav and error series (15 + 15 + 14) and the post-processing's temporaries
 RESULT_ROW_BYTES = (10 + 44 + 20) * 8
-#: the default ``max_memory`` of ``simulate`` and ``simulate_batch`` [B]
-MAX_MEMORY = 8 * 2**30
 
 
 def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, read_ahead=True,

@@ -27,8 +27,10 @@ The file is written to a temporary name beside the output and renamed when compl
 an existing output is only replaced with ``force``. Its contents depend only on the
 scenario and the runs' results: no timestamps (``track_times=False``).
 """
+import errno
 import json
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
@@ -170,6 +172,12 @@ def assemble(out, sc, journal, force=False, before_commit=None):
             before_commit()
         share(tmp)
         os.replace(tmp, out)
+    except RuntimeError as e:
+        # HDF5's own failed writes (a full disk among them) surface as RuntimeError
+        Path(tmp).unlink(missing_ok=True)
+        full = shutil.disk_usage(out.parent).free < 1 << 20
+        raise OSError(errno.ENOSPC if full else errno.EIO,
+                      os.strerror(errno.ENOSPC) if full else f"HDF5 write failed ({e})") from e
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise

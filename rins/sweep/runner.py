@@ -256,11 +256,16 @@ async def _identity(scheduler):
 
 
 def _dask(sc, runs, series, scheduler):
+    import logging
     from distributed import as_completed
     client = scheduler if not isinstance(scheduler, str) else connect(scheduler)
     futures = []
     # keys unique to this sweep: the cluster may hold another sweep's runs
     tag = hashlib.sha256(f"{series}\n{sc.text}".encode()).hexdigest()[:12]
+    # a lost scheduler makes the client log its reconnection tracebacks (30 lines) to
+    # stderr, from its own thread and after close() returns; the sweep says it in one
+    # line instead, and the client's logger stays quiet once the scheduler is gone
+    log = logging.getLogger("distributed.client")
     try:
         futures = [client.submit(task, point, seed, run, series, pure=False,
                                  key=f"rins-sweep-{tag}-{run}")
@@ -268,11 +273,21 @@ def _dask(sc, runs, series, scheduler):
         for fut in as_completed(futures, loop=client.loop):
             try:
                 result = fut.result()
-            except Exception as exc:     # the worker died (KilledWorker, lost connection)
+            except Exception as exc:     # noqa: BLE001 - KilledWorker, lost connection, ...
+                if _scheduler_lost(client, exc):
+                    log.setLevel(logging.CRITICAL + 1)
+                    raise WorkerLost(f"the Dask scheduler '{client.scheduler.address}' "
+                                     "was lost (its connection closed)") from None
                 raise WorkerLost(f"a Dask worker failed ({one_line(exc)})") from None
             yield result
     finally:
-        if futures:
+        if futures and client.status == "running":
             client.cancel(futures)
         if isinstance(scheduler, str):
             client.close()
+
+
+def _scheduler_lost(client, exc):
+    """Whether ``exc`` (raised by a run's future) is the scheduler's loss rather than a
+    worker's: the client no longer connected, or the run cancelled for that reason."""
+    return client.status != "running" or "scheduler-connection-lost" in str(exc)

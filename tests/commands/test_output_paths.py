@@ -165,3 +165,82 @@ def test_a_full_disk_under_the_filter_is_one_line_and_nothing_written(full_disk,
     assert status == 1 and err.count("\n") == 1 and "No space left on device" in err, err
     assert (full_disk / "keep.h5").read_bytes() == b"kept" * 1000
     assert sorted(p.name for p in full_disk.iterdir()) == ["keep.h5"]
+
+
+def test_a_full_disk_under_mechanize_is_one_line_and_nothing_written(full_disk, tmp_path,
+                                                                     monkeypatch, capsys):
+    from rins.cli import main
+    from rins.commands import resources
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", str(SCENARIOS / "filter-static.yaml"), "--set", "duration=10 min",
+                 "--imu", "-o", "d.h5", "-q"]) == 0
+    real = resources.estimate_mechanize
+    monkeypatch.setattr(resources, "estimate_mechanize",
+                        lambda *a: resources.Estimate(real(*a).memory, 0.0, 1, 1.0))
+    (full_disk / "keep.h5").write_bytes(b"kept" * 1000)
+    capsys.readouterr()
+    status = main(["mechanize", "d.h5", "-o", str(full_disk / "keep.h5"), "--force", "-q",
+                   "--set", "output.rate=100 Hz"])
+    err = capsys.readouterr().err
+    assert status == 1 and err.count("\n") == 1 and "No space left on device" in err, err
+    assert (full_disk / "keep.h5").read_bytes() == b"kept" * 1000
+    assert sorted(p.name for p in full_disk.iterdir()) == ["keep.h5"]
+
+
+def test_a_disk_filled_before_the_sweep_assembly_is_one_line_and_the_runs_kept(
+        full_disk, tmp_path, monkeypatch, capsys):
+    # the journal fits, then something else fills the disk: h5py's write of SWEEP.h5 fails
+    from rins.cli import main
+    from rins.commands import resources
+    from rins.sweep import output
+    real, estimate = output.assemble, resources.estimate_sweep
+    monkeypatch.setattr(resources, "estimate_sweep",
+                        lambda *a: resources.Estimate(estimate(*a).memory, 0.0, 1, 1.0))
+
+    def fill_then_assemble(*a, **kw):
+        with open(full_disk / "filler", "wb") as f:
+            try:
+                while True:
+                    f.write(b"\0" * 4096)
+                    f.flush()
+            except OSError:
+                pass
+        return real(*a, **kw)
+
+    monkeypatch.setattr(output, "assemble", fill_then_assemble)
+    sc = _scenario(tmp_path, sweep=True)
+    out = full_disk / "s.h5"
+    capsys.readouterr()
+    status = main(["sweep", str(sc), "--set", "duration=60 s", "--workers", "1", "-q",
+                   "-o", str(out)])
+    err = capsys.readouterr().err
+    assert status == 1 and err.count("\n") == 1, err
+    assert "No space left on device" in err and "runs are kept" in err, err
+    assert not out.exists()
+    assert sorted(p.name for p in full_disk.iterdir()) == ["filler", "s.h5.partial"]
+    # the space back, the same command assembles from the journal without a run
+    (full_disk / "filler").unlink()
+    monkeypatch.setattr(output, "assemble", real)
+    assert main(["sweep", str(sc), "--set", "duration=60 s", "--workers", "1", "-q",
+                 "-o", str(out)]) == 0
+    assert out.exists() and not (full_disk / "s.h5.partial").exists()
+
+
+def test_hdf5s_own_failed_write_in_the_sweep_assembly_is_one_line(tmp_path, monkeypatch,
+                                                                 capsys):
+    # HDF5 reports a failed write of its own (full disk, I/O error) as RuntimeError
+    from rins.cli import main
+    from rins.sweep import output
+
+    def failing(*a, **kw):
+        raise RuntimeError("Can't write data (file write failed)")
+
+    monkeypatch.setattr(output, "_ds", failing)
+    sc = _scenario(tmp_path, sweep=True)
+    capsys.readouterr()
+    status = main(["sweep", str(sc), "--set", "duration=60 s", "--workers", "1", "-q",
+                   "-o", str(tmp_path / "s.h5")])
+    err = capsys.readouterr().err
+    assert status == 1 and err.count("\n") == 1 and "HDF5 write failed" in err, err
+    assert "runs are kept" in err and not (tmp_path / "s.h5").exists()
+    assert not list(tmp_path.glob("s.h5.*.tmp"))

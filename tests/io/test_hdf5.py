@@ -66,6 +66,15 @@ def test_read_dataset_reads_the_good_file(base):
     assert d["attrs"]["format"] == "rins-dataset 2" and "zupt" in d["aiding"]
 
 
+def test_read_dataset_refuses_beyond_max_memory_before_reading(base):
+    from rins.exceptions import ResourceLimit
+    d = rins.read_dataset(base, groups=["truth"])
+    held = sum(v.nbytes for k, v in d["truth"].items() if k != "attrs")
+    rins.read_dataset(base, groups=["truth"], max_memory=held)
+    with pytest.raises(ResourceLimit, match=f"reading '{base}'.*max_memory"):
+        rins.read_dataset(base, groups=["truth"], max_memory=held // 2)
+
+
 @pytest.mark.parametrize("cls", list(CLASSES))
 def test_trajectory_file_hdf5_refuses(log_h5, tmp_path, capsys, cls):
     bad = make_hostile(log_h5, tmp_path / "log.h5", cls, "/lat", text=True)

@@ -179,3 +179,43 @@ def test_a_killed_worker_keeps_the_finished_runs_and_leaves_no_process(tmp_path,
     assert again.returncode == 0, again.stderr
     with h5py.File(out, "r") as a, h5py.File(ref, "r") as b:
         assert np.array_equal(a["summary/final_dlat"][()], b["summary/final_dlat"][()])
+
+
+def test_a_scheduler_that_dies_mid_sweep_is_one_line_and_the_runs_kept(tmp_path):
+    # before: "a Dask worker failed" and 30 lines of the client's reconnection tracebacks
+    pytest.importorskip("distributed")
+    import socket
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    address = f"tcp://127.0.0.1:{port}"
+    quiet = dict(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    scheduler = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host",
+                                  "127.0.0.1", "--port", str(port), "--no-dashboard"], **quiet)
+    worker = None
+    try:
+        worker = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address,
+                                   "--nworkers", "1", "--nthreads", "1", "--no-dashboard"],
+                                  **quiet)
+        # runs of about a second each: the scheduler dies with most of them to do
+        sc = write(tmp_path, "{runs: 30}", duration="6 h")
+        sc.write_text(sc.read_text().replace("imu_rate: 10 Hz", "imu_rate: 100 Hz"))
+        out = tmp_path / "o.h5"
+        sweep = subprocess.Popen([sys.executable, "-m", "rins.cli", "sweep", str(sc), "-o",
+                                  str(out), "-q", "--scheduler", address],
+                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        deadline = time.monotonic() + 120
+        while _journal_runs(out) < 1 and sweep.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.1)
+        scheduler.kill()
+        _, err = sweep.communicate(timeout=120)
+    finally:
+        for p in (scheduler, worker):
+            if p is not None:
+                p.kill()
+                p.wait()
+    kept = _journal_runs(out)
+    assert sweep.returncode == 1 and err.count("\n") == 1, err
+    assert f"the Dask scheduler '{address}' was lost" in err and "Traceback" not in err, err
+    assert 1 <= kept < 30 and f"{kept} of 30 runs kept" in err, err
+    assert not out.exists()
