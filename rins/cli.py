@@ -142,17 +142,10 @@ def _dispatch(argv, guard):
 
 
 def _import_pint():
-    """pint imported with dask hidden from it: pint imports dask at its own import when
-    dask is installed (the ``dask`` extra), 0.12 s of every command's start, for its
-    support of dask arrays, which rins never gives it. dask itself imports as ever
-    afterwards (``rins sweep --scheduler``). The program only (``main(command=True)``):
-    a program that imports rins keeps pint as it is."""
-    if "pint" not in sys.modules and "dask" not in sys.modules:
-        sys.modules["dask"] = None
-        try:
-            import pint  # noqa: F401
-        finally:
-            del sys.modules["dask"]
+    """The program's choice for pint, imported when a unit is first read that the unit
+    memo does not hold (``rins.config.units.pint_without_dask``)."""
+    from .config.units import pint_without_dask
+    pint_without_dask()
 
 
 def console(argv=None):

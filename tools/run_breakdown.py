@@ -11,7 +11,8 @@ the command's modules first, one group at a time, so that their import is measur
 apart (the command then finds them imported). The stages, in the order of the run:
 
 * interpreter: from the start of the child process to its first line of Python;
-* imports: pint (dask hidden, as the command imports it), ``rins.config`` (numpy, numba,
+* imports: pint (dask hidden, as the command imports it; none where the scenario's
+  units are all in the unit memo, ``rins.config.units``), ``rins.config`` (numpy, numba,
   the units), ``rins.dataset`` (h5py), ``rins.simulation``, the command's module;
 * scenario: ``load_scenario`` (YAML, units, checks); output open: ``DatasetWriter``'s
   temporary file and layout;
@@ -72,14 +73,19 @@ def _child(report, argv):
         setattr(owner, name, wrapper)
 
     t0 = time.monotonic()
-    sys.modules.setdefault("dask", None)       # as the command imports pint (rins.cli)
-    hidden = sys.modules.get("dask") is None
-    import pint  # noqa: F401
-    if hidden:
-        del sys.modules["dask"]
+    import rins
+    units = (Path(rins.__file__).parent / "config" / "units.py").read_text()
+    if "def import_pint(" not in units:
+        # a checkout whose command imports pint at its start (rins.cli), dask hidden
+        sys.modules.setdefault("dask", None)
+        hidden = sys.modules.get("dask") is None
+        import pint  # noqa: F401
+        if hidden:
+            del sys.modules["dask"]
+    # else pint is imported only for a unit the unit memo does not hold
     marks["import pint"] = time.monotonic() - t0
     t0 = time.monotonic()
-    import rins.config
+    import rins.config.scenario
     marks["import rins.config (numpy, numba, units)"] = time.monotonic() - t0
     t0 = time.monotonic()
     import rins.dataset

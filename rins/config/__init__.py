@@ -7,7 +7,21 @@
 * ``records``: the frozen SI dataclasses (``Scenario`` and its blocks);
 * ``scenario``: reading YAML, overrides, the cross-key checks (``load_scenario``).
 """
-from .records import Scenario
-from .scenario import apply_overrides, load_scenario, parse_scenario, with_overrides
+import importlib
 
-__all__ = ["Scenario", "apply_overrides", "load_scenario", "parse_scenario", "with_overrides"]
+# imported when first named, as ``rins`` does: the program reads ``units`` alone at its
+# start (``rins.cli``), without the schema's numba and numpy
+_EXPORTS = {"Scenario": "records", "apply_overrides": "scenario", "load_scenario": "scenario",
+            "parse_scenario": "scenario", "with_overrides": "scenario"}
+
+__all__ = list(_EXPORTS)
+
+
+def __getattr__(name):
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(list(globals()) + __all__)

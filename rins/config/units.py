@@ -21,10 +21,14 @@ radian appears: an angle must carry an angle unit and a dimensionless number mus
 (``5 ppm`` is not an angle, ``1 deg`` is not a scale factor, ``5 deg/s`` is not a frequency).
 """
 import functools
+import hashlib
+import json
 import math
+import os
 import re
-
-import pint
+import sys
+import tempfile
+from pathlib import Path
 
 from ..exceptions import ScenarioError
 
@@ -61,6 +65,37 @@ _SQRT = re.compile(r"sqrt\(([^()]*)\)")
 _BARE_G = re.compile(r"(?<![\w.])g(?![\w(])")
 
 
+#: the units rins defines beside pint's own
+DEFINITIONS = ("ug = 1e-6 * standard_gravity",   # micro-g, an acceleration
+               "mg = 1e-3 * standard_gravity")   # milli-g, an acceleration
+
+
+#: set by the ``rins`` program (``pint_without_dask``), never by the library
+_PINT_WITHOUT_DASK = False
+
+
+def pint_without_dask():
+    """Have ``import_pint`` import pint with dask hidden from it: the ``rins`` program's
+    choice (``rins.cli.main(command=True)``). pint imports dask at its own import when
+    dask is installed (the ``dask`` extra), 0.12 s, for its support of dask arrays, which
+    rins never gives it; dask itself imports as ever afterwards (``rins sweep
+    --scheduler``). A program that imports rins keeps pint as it is."""
+    global _PINT_WITHOUT_DASK
+    _PINT_WITHOUT_DASK = True
+
+
+def import_pint():
+    """pint, imported on first use (a unit the memo does not hold, ``_to_si_factor``)."""
+    if _PINT_WITHOUT_DASK and "pint" not in sys.modules and "dask" not in sys.modules:
+        sys.modules["dask"] = None
+        try:
+            import pint
+        finally:
+            del sys.modules["dask"]
+    import pint
+    return pint
+
+
 @functools.lru_cache(maxsize=None)
 def registry():
     """The pint UnitRegistry with the inertial-datasheet units (built once per process).
@@ -69,12 +104,13 @@ def registry():
     the user's cache directory): a start builds the registry in 0.05 instead of 0.3 s. Where
     that folder cannot be used, or holds a file another process is writing at that moment
     (pint writes it in place), the registry is built without it: the same units."""
+    pint = import_pint()
     try:
         reg = pint.UnitRegistry(cache_folder=":auto:")
     except Exception:               # any failure of the cache: the plain registry
         reg = pint.UnitRegistry()
-    reg.define("ug = 1e-6 * standard_gravity")  # micro-g, an acceleration
-    reg.define("mg = 1e-3 * standard_gravity")  # milli-g, an acceleration
+    for line in DEFINITIONS:
+        reg.define(line)
     return reg
 
 
@@ -100,15 +136,85 @@ def preprocess(units):
 MAX_UNIT_LENGTH = 100
 
 
-def _to_si_factor(units, reg):
-    """SI magnitude and root UnitsContainer of 1 ``units``: a unit expression (products,
-    quotients, powers and square roots of units), never arithmetic on numbers, which
-    pint's ``parse_expression`` would evaluate ('-deg' negating, 'deg*0' zeroing a value)."""
+def _to_si_factor(units, reg=None):
+    """SI magnitude and root units ({root unit: exponent}) of 1 ``units``: a unit
+    expression (products, quotients, powers and square roots of units), never arithmetic
+    on numbers, which pint's ``parse_expression`` would evaluate ('-deg' negating, 'deg*0'
+    zeroing a value). What pint answered is kept in the unit memo (``_memo``); ``reg``: a
+    registry to ask instead (the memo then neither read nor written)."""
     if len(units) > MAX_UNIT_LENGTH:
         raise ValueError(f"a unit of at most {MAX_UNIT_LENGTH} characters")
+    memo = _memo() if reg is None else None
+    if memo is not None and units in memo.entries:
+        factor, root = memo.entries[units]
+        return factor, dict(root)
+    reg = registry() if reg is None else reg
     unit = reg.parse_units(preprocess(units))
     root = reg.Quantity(1, unit).to_root_units()
-    return float(root.magnitude), root._units
+    factor, root = float(root.magnitude), {str(k): float(v) for k, v in root._units.items()}
+    if memo is not None:
+        memo.add(units, factor, root)
+    return factor, root
+
+
+class _UnitMemo:
+    """pint's answers for the unit strings read before, kept in a file of the user's cache
+    (``$XDG_CACHE_HOME/rins/units-<key>.json``, or ``~/.cache``): a command whose
+    scenario holds only units read before never imports pint (0.15-0.3 s of its start).
+    The key hashes pint's version, ``DEFINITIONS`` and ``preprocess``'s rules, so a new
+    pint or new rules start a new file. The file is written whole under a temporary name
+    and renamed; a file that cannot be read or written is left alone (pint answers, as
+    without the memo)."""
+
+    MAX_ENTRIES = 2000          # unit strings kept (scenarios use a few dozen)
+
+    def __init__(self, path):
+        self.path = path
+        self.entries = {}
+        try:
+            data = json.loads(path.read_text())
+            self.entries = {u: (float(f), {str(k): float(v) for k, v in r.items()})
+                            for u, (f, r) in data.items()}
+        except (OSError, ValueError, TypeError, AttributeError):
+            self.entries = {}
+
+    def add(self, units, factor, root):
+        self.entries[units] = (factor, root)
+        if len(self.entries) > self.MAX_ENTRIES:
+            return
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(prefix=self.path.name + ".", suffix=".tmp",
+                                       dir=self.path.parent)
+            with os.fdopen(fd, "w") as f:
+                json.dump(self.entries, f)
+            os.replace(tmp, self.path)
+        except OSError:
+            try:
+                os.unlink(tmp)
+            except (OSError, UnboundLocalError):
+                pass
+
+
+@functools.lru_cache(maxsize=None)
+def _memo():
+    """The unit memo of this process (None when ``RINS_UNIT_MEMO=0``)."""
+    if os.environ.get("RINS_UNIT_MEMO", "1") == "0":
+        return None
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        pint_version = version("pint")
+    except PackageNotFoundError:
+        return None
+    rules = "\n".join((pint_version, *DEFINITIONS, _SQRT.pattern, _BARE_G.pattern,
+                       str(MEMO_RULES)))
+    key = hashlib.sha256(rules.encode()).hexdigest()[:16]
+    root = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return _UnitMemo(root / "rins" / f"units-{key}.json")
+
+
+#: raised when ``preprocess`` or ``_to_si_factor`` change what a unit string means
+MEMO_RULES = 1
 
 
 def _same_units(a, b):
@@ -152,11 +258,10 @@ def parse_quantity(value, kind, key):
             return magnitude
         raise ScenarioError(key, value, f"{expected} (missing unit: a bare number is only "
                                         f"accepted when it is 0)")
-    reg = registry()
     si_units = KINDS[kind][0]
     try:
-        factor, root = _to_si_factor(units, reg)
-        _, want = _to_si_factor(si_units, reg)
+        factor, root = _to_si_factor(units)
+        _, want = _to_si_factor(si_units)
     except Exception as exc:  # pint raises many types (and Python ones on odd syntax)
         reason = " ".join(str(exc).split()) or type(exc).__name__
         raise ScenarioError(key, value, f"{expected} (cannot read {units!r} as a unit: "
@@ -175,5 +280,5 @@ def parse_quantity(value, kind, key):
 def format_quantity(si_value, unit_str, digits=6):
     """``si_value`` (SI, radians) written in ``unit_str``: format_quantity(1e-6, 'arcsec') ->
     '0.206265 arcsec'. For printing only; the unit's dimension is not checked."""
-    factor, _ = _to_si_factor(unit_str, registry())
+    factor, _ = _to_si_factor(unit_str)
     return f"{si_value / factor:.{digits}g} {unit_str}"

@@ -182,3 +182,55 @@ def test_a_broken_or_missing_pint_cache_gives_the_same_units(tmp_path):
     rate, vrw = map(float, first.split())
     assert rate == pytest.approx(0.01 * DEG / HOUR, rel=1e-15)
     assert vrw == pytest.approx(25e-6 * G0, rel=1e-15)
+
+
+# --- the unit memo: pint's answers kept in the user's cache --------------------------
+
+@pytest.fixture
+def memo_home(tmp_path, monkeypatch):
+    """A fresh cache folder for the memo, and the process's memo read anew from it."""
+    from rins.config import units
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    monkeypatch.delenv("RINS_UNIT_MEMO", raising=False)
+    units._memo.cache_clear()
+    yield tmp_path
+    units._memo.cache_clear()
+
+
+@pytest.mark.parametrize("text, kind, si", [h for h in HAND if isinstance(h[0], str) and " " in h[0].strip()])
+def test_a_unit_read_from_the_memo_is_the_one_pint_reads(memo_home, text, kind, si):
+    from rins.config import units
+    first = parse_quantity(text, kind, "k")        # pint's answer, then kept
+    units._memo.cache_clear()                      # a new process: the memo file read
+    memo = units._memo()
+    unit = text.strip().split(" ", 1)[1].strip()
+    assert unit in memo.entries, sorted(memo.entries)
+    assert parse_quantity(text, kind, "k") == first == pytest.approx(si, rel=1e-12)
+    # pint asked directly, without the memo, gives the same root units
+    assert units._to_si_factor(unit, registry()) == units._to_si_factor(unit)
+
+
+def test_a_damaged_memo_is_ignored_and_a_wrong_kind_still_refused(memo_home):
+    from rins.config import units
+    parse_quantity("1 deg/h", "angular_rate", "k")
+    (path,) = (memo_home / "rins").glob("units-*.json")
+    path.write_text("{not json")
+    units._memo.cache_clear()
+    assert parse_quantity("2 deg/h", "angular_rate", "k") == pytest.approx(2 * DEG / HOUR)
+    with pytest.raises(ScenarioError, match="an angle"):
+        parse_quantity("2 deg/h", "angle", "k")     # a hit still has its dimension checked
+
+
+def test_a_scenario_of_units_read_before_does_not_import_pint(memo_home):
+    import subprocess
+    import sys
+    code = ("import sys; from rins.config import load_scenario; "
+            "load_scenario('scenarios/paper-3.1-rotating.yaml'); print('pint' in sys.modules)")
+    env = {**__import__("os").environ, "XDG_CACHE_HOME": str(memo_home)}
+    first, second = (subprocess.run([sys.executable, "-c", code], env=env, text=True,
+                                    capture_output=True, check=True).stdout.strip()
+                     for _ in range(2))
+    assert (first, second) == ("True", "False")
+    env["RINS_UNIT_MEMO"] = "0"
+    assert subprocess.run([sys.executable, "-c", code], env=env, text=True,
+                          capture_output=True, check=True).stdout.strip() == "True"
