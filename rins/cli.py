@@ -22,12 +22,24 @@ def build_parser(command=None):
     """The ``rins`` parser: every command with its summary; the options of ``command``
     only (its module imported), the others' when they are asked for."""
     p = Parser(prog="rins", description="Rotation-modulated SINS simulator")
+    p.add_argument("--version", action="version", version=f"rins {_version()}",
+                   help="print the installed rins's version and exit")
     sub = p.add_subparsers(dest="command", required=True, parser_class=Parser)
     for name, summary in COMMANDS.items():
         sp = sub.add_parser(name, help=summary, description=summary)
         if name == command:
             load(name).add_arguments(sp)
     return p
+
+
+def _version():
+    """The installed package's version (its metadata), else the source's ``__version__``."""
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        return version("rins")
+    except PackageNotFoundError:
+        from . import __version__
+        return __version__
 
 
 def _command_name(argv):

@@ -168,7 +168,7 @@ def check_writable(path, force=False):
     """Raise OutputExists if ``path`` exists and not ``force``; create parent folders."""
     path = Path(path)
     if path.exists() and not force:
-        raise OutputExists(f"output '{path}' exists; pass --force to overwrite it")
+        raise OutputExists(f"output '{path}' exists; pass force=True to overwrite it")
     path.parent.mkdir(parents=True, exist_ok=True)
 
 

@@ -130,7 +130,7 @@ def write_report(dataset, out, force=False):
     if out.suffix.lower() not in SUFFIXES:
         raise ValueError(f"-o: got '{out}', expected a file ending in {', '.join(SUFFIXES)}")
     if out.exists() and not force:
-        raise ValueError(f"output '{out}' exists; pass --force to overwrite it")
+        raise ValueError(f"output '{out}' exists; pass force=True to overwrite it")
     if out.is_dir():
         raise ValueError(f"output '{out}' is a folder; expected a file path")
     fig = figure(dataset)

@@ -148,32 +148,40 @@ def linear_response(sc, t, pred=None):
 
 
 def check_judgeable(sc):
-    """Raise ValueError (one line, naming the key) for what the comparison cannot judge."""
+    """Raise ValueError (one line) for what the comparison cannot judge: every reason at
+    once, each naming its key, joined by '; '."""
+    reasons = judgeable_reasons(sc)
+    if reasons:
+        raise ValueError(f"rins validate cannot judge this scenario: {'; '.join(reasons)}")
+
+
+def judgeable_reasons(sc):
+    """[reason] for each thing in ``sc`` the comparison cannot judge (empty: judgeable)."""
     tt = sc.turntable
+    reasons = []
     if tt.scheme not in ("none", "continuous") or tt.axis != "z":
-        raise ValueError(f"rins validate compares time series for turntable.scheme none and "
-                         f"continuous about turntable.axis z (got {tt.scheme} about "
-                         f"{tt.axis}); use rins theory (period-averaged constants) and "
-                         "python -m tools.modulation")
+        reasons.append(f"it compares time series for turntable.scheme none and continuous "
+                       f"about turntable.axis z (got {tt.scheme} about {tt.axis}; use rins "
+                       "theory for period-averaged constants, and python -m tools.modulation)")
     if sc.trajectory.moving:
-        raise ValueError("rins validate judges a static base (Eq. (1)); this scenario's "
-                         "trajectory moves")
+        reasons.append("it judges a static base (Eq. (1)) and this scenario's trajectory "
+                       "moves")
     if sc.navigation.vertical != "fixed":
-        raise ValueError("rins validate needs navigation.vertical: fixed (Eq. (1) has no "
-                         "vertical channel; a free one diverges and drags the others)")
+        reasons.append("it needs navigation.vertical: fixed (Eq. (1) has no vertical "
+                       "channel; a free one diverges and drags the others)")
     if sc.duration < MIN_DURATION:
-        raise ValueError(f"rins validate needs a duration of at least {MIN_DURATION / 3600:.2f} h "
-                         f"(two sidereal days, to separate the constant terms from the 24 h "
-                         f"term); got {sc.duration / 3600:.4g} h")
+        reasons.append(f"it needs a duration of at least {MIN_DURATION / 3600:.2f} h (two "
+                       f"sidereal days, to separate the constant terms from the 24 h term); "
+                       f"got {sc.duration / 3600:.4g} h")
     stochastic = [k for k, v in (("imu.gyro.arw", sc.imu.gyro.noise),
                                  ("imu.accel.vrw", sc.imu.accel.noise),
                                  ("turntable.encoder.noise", tt.encoder_noise)) if np.any(v)]
     stochastic += [f"imu.{s}.{k}" for s in ("gyro", "accel") for k in STOCHASTIC_KEYS
                    if np.any(getattr(getattr(sc.imu, s), k, 0.0))]
     if stochastic:
-        raise ValueError(f"rins validate compares deterministic constant terms; the scenario "
-                         f"has stochastic inputs ({', '.join(stochastic)}): set them to 0, "
-                         "or compare spreads with a Monte Carlo")
+        reasons.append(f"it compares deterministic constant terms and the scenario has "
+                       f"stochastic inputs ({', '.join(stochastic)}): set them to 0, or "
+                       "compare spreads with a Monte Carlo")
     unmodelled = [k for k, v in (("turntable.encoder.bias", tt.encoder_bias),
                                  ("turntable.axis_misalignment", tt.axis_misalignment),
                                  ("turntable.lever_arm", tt.lever_arm)) if np.any(v)]
@@ -181,8 +189,9 @@ def check_judgeable(sc):
                    for k in ("g_sensitivity", "scale_factor_asymmetry")
                    if np.any(getattr(getattr(sc.imu, s), k, 0.0))]
     if unmodelled:
-        raise ValueError(f"the linear theory does not model {', '.join(unmodelled)}; set "
-                         "them to 0 to validate")
+        reasons.append(f"the linear theory does not model {', '.join(unmodelled)} (set "
+                       "them to 0 to validate)")
+    return reasons
 
 
 # names of stochastic terms a sensor block may carry (rins.sensors); zero means absent

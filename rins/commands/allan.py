@@ -14,6 +14,7 @@ def add_arguments(p):
     p.add_argument("-o", "--output", help="figure (PNG) of the Allan deviation per axis")
     p.add_argument("--force", action="store_true", help="overwrite an existing figure")
     base.add_json_arg(p)
+    base.add_quiet_arg(p, "no report (the figure and --json still written)")
     p.add_argument("--duration", default=None, metavar="TIME",
                    help="length of the stationary record (default: the scenario's duration)")
     base.add_budget_args(p)
@@ -49,7 +50,7 @@ def main(args):
             return base.write_failed(out, exc)
     if args.json:
         print(json.dumps(rep, indent=1))
-    else:
+    elif not args.quiet:
         print(allan.format_report(rep))
         if out is not None:
             print(f"wrote {out}")

@@ -73,11 +73,16 @@ def add_set_arg(p):
                    help='override a scenario key, e.g. --set duration="2 h" (repeatable)')
 
 
+def add_quiet_arg(p, what="no progress bar, no summary"):
+    """``-q/--quiet``: ``what`` it leaves out (every command has it)."""
+    p.add_argument("-q", "--quiet", action="store_true", help=what)
+
+
 def add_output_args(p, what, default):
     """``-o/--output`` (``what``, defaulting to ``default``), ``--force`` and ``-q``."""
     p.add_argument("-o", "--output", help=f"{what} (default {default})")
     p.add_argument("--force", action="store_true", help="overwrite an existing output file")
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")
+    add_quiet_arg(p)
 
 
 def default_name(sc, pattern):

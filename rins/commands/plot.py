@@ -15,6 +15,7 @@ def add_arguments(p):
     p.add_argument("-o", "--output", help="report file: .png, .pdf, .svg or .html "
                                           "(default: the dataset's name with .png)")
     p.add_argument("--force", action="store_true", help="overwrite an existing report")
+    base.add_quiet_arg(p, "no 'wrote' line")
     base.add_budget_args(p)
 
 
@@ -41,5 +42,6 @@ def main(args):
         return base.fail(str(exc))
     except BaseException as exc:
         return base.failed(exc, out, missing)
-    print(f"wrote {path}")
+    if not args.quiet:
+        print(f"wrote {path}")
     return base.EXIT_OK

@@ -30,7 +30,7 @@ def add_arguments(p):
                                                         "(and discard another sweep's journal)")
     p.add_argument("--summary", action="store_true",
                    help="with a SWEEP.h5 in place of the scenario: print its statistics")
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")
+    base.add_quiet_arg(p)
     base.add_budget_args(p)
 
 

@@ -10,6 +10,8 @@ from . import base
 
 def add_arguments(p):
     base.add_scenario_args(p, json=True)
+    base.add_quiet_arg(p, "print nothing: the exit status says whether the theory covers "
+                          "the scenario")
 
 
 def main(args):
@@ -23,6 +25,8 @@ def main(args):
     except ValueError as e:          # outside what the linear theory covers
         return base.fail(str(e))
     missing = unmodelled_inputs(sc)
+    if args.quiet and not args.json:
+        return base.EXIT_OK
     if args.json:
         out = {k: (float(v) if np.ndim(v) == 0 else np.asarray(v, float).tolist())
                for k, v in pred.items() if isinstance(v, (int, float, np.floating, np.ndarray))}

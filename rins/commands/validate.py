@@ -11,6 +11,7 @@ from . import base
 
 def add_arguments(p):
     base.add_scenario_args(p, json=True)
+    base.add_quiet_arg(p, "print the verdict line alone (the exit status says it too)")
     base.add_budget_args(p)
 
 
@@ -26,6 +27,8 @@ def main(args):
         return base.fail(str(e))
     if args.json:
         print(json.dumps(report, indent=1))
+    elif args.quiet:
+        print(f"verdict: {report['verdict'].upper()}")
     else:
         print(validate.format_report(report))
     return base.EXIT_FAIL if report["verdict"] == "fail" else base.EXIT_OK

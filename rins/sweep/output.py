@@ -124,7 +124,7 @@ def assemble(out, sc, journal, force=False, before_commit=None):
     columns = {c: np.array([r[c] for r in rows], dtype=float) for c in ROW_COLUMNS}
     point_sc = [_point_or_none(point_scenario, sc, p) for p in range(P)]
     if out.exists() and not force:
-        raise FileExistsError(f"output '{out}' exists; pass --force to overwrite it")
+        raise FileExistsError(f"output '{out}' exists; pass force=True to overwrite it")
     fd, tmp = tempfile.mkstemp(prefix=out.name + ".", suffix=".tmp", dir=out.parent)
     os.close(fd)
     try:

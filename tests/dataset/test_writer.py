@@ -255,6 +255,10 @@ def test_an_error_leaves_no_file_and_keeps_the_old_one(fast, tmp_path):
     with pytest.raises(OutputExists):
         with DatasetWriter(out, sc):
             pass
+    # the API's own words: its keyword, not the command line's --force
+    with pytest.raises(OutputExists, match="exists; pass force=True to overwrite it"):
+        write_dataset(out, fast[1])
+    assert out.read_bytes() == b"old"
     for exc in (Boom, KeyboardInterrupt):
         calls = []
 

@@ -133,6 +133,26 @@ def test_validate_refuses_what_it_cannot_judge(run_cli, overrides, phrase):
     assert phrase in r.stderr and "Traceback" not in r.stderr
 
 
+def test_validate_reports_every_reason_at_once(run_cli):
+    # before: the duration first, then, fixed, the stochastic inputs
+    r = run_cli("validate", ROTATING, "--set", "duration=10 min", "--set",
+                "imu.gyro.arw=0.001 deg/sqrt(h)", "--set", "navigation.vertical=free")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+    for phrase in ("at least 47.87 h", "stochastic inputs (imu.gyro.arw)",
+                   "navigation.vertical: fixed"):
+        assert phrase in r.stderr, r.stderr
+
+
+def test_quiet_validate_prints_the_verdict_alone_and_quiet_theory_nothing(run_cli):
+    r = run_cli("validate", ROTATING, "--set", "duration=48 h", "-q")
+    assert r.returncode == 0 and r.stdout == "verdict: PASS\n", r.stdout
+    r = run_cli("theory", ROTATING, "-q")
+    assert r.returncode == 0 and r.stdout == "" and r.stderr == "", (r.stdout, r.stderr)
+    # a scenario outside the theory is still refused in one line
+    r = run_cli("theory", ROTATING, "-q", "--set", "turntable.axis=x")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+
+
 def test_validate_fails_a_term_that_leaves_its_tolerance():
     """The verdict is computed, not printed: the same run, its latitude error scaled by
     1.03, fails dL (3 % off the theory's 24.8 arcsec, tolerance 1 %) and only that."""
