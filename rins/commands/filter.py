@@ -63,7 +63,7 @@ def main(args):
               f"({sum(result.updates.values())} scalar updates)")
         print(f"  final horizontal error {e['horizontal'][-1]:.4g} m, heading (phi_U) "
               f"{np.degrees(e['phi'][-1, 2]) * 60:.4g} arcmin (1-sigma "
-              f"{np.degrees(s['phi'][-1, 2]) * 60:.4g})")
+              f"{np.degrees(s['phi'][-1, 2]) * 60:.4g} arcmin)")
         print(f"  mean NEES {np.mean(result.nees[1:]):.3g} ({result.dof} states)")
         print(f"wrote {out}")
     return base.EXIT_OK

@@ -110,6 +110,26 @@ def _sweep(args, sc, client):
         jr.close()
 
 
+def _same_runs(sc, todo, done):
+    """(runs to compute, {computed run: [runs that are the same]}, [(run done, run that
+    is the same)]) of the runs ``todo`` of sweep scenario ``sc``: run k of a grid point
+    that is the same scenario as an earlier point (``Sweep.representatives``: a table at
+    rest whatever its rate) is that point's run k, copied rather than computed."""
+    sw = sc.sweep
+    rep = sw.representatives(sc.turntable.scheme)
+    compute, copies, from_journal = [], {}, []
+    for run in todo:
+        p, k = sw.locate(run)
+        r0 = rep[p] * sw.runs + k
+        if r0 == run:
+            compute.append(run)
+        elif r0 in done:
+            from_journal.append((r0, run))
+        else:
+            copies.setdefault(r0, []).append(run)
+    return compute, copies, from_journal
+
+
 def _run_journaled(args, sc, client, out, jr, done):
     """Compute the runs not in ``done`` into journal ``jr``, then assemble ``out``."""
     from ..sweep.output import assemble
@@ -119,28 +139,38 @@ def _run_journaled(args, sc, client, out, jr, done):
     guard = args.guard
     n = sc.sweep.n_runs
     todo = [r for r in range(n) if r not in done]
+    compute, copies, from_journal = _same_runs(sc, todo, done)
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
     where = f"on {args.scheduler}" if client is not None else \
-        f"{min(workers, max(len(todo), 1))} local process(es)"
+        f"{min(workers, max(len(compute), 1))} local process(es)"
     if jr.recomputed:
         print(f"rins: warning: {jr.recomputed} damaged run file(s) in '{jr.path}' removed; "
               "those runs are computed again", file=sys.stderr)
     if not args.quiet:
-        print(f"{len(done)} of {n} runs already done, {len(todo)} to compute ({where})",
+        same = len(todo) - len(compute)
+        print((f"{len(done)} of {n} runs already done, " if done else "")
+              + f"{len(compute)} to compute ({where})"
+              + (f", {same} the same as another grid point's (copied)" if same else ""),
               flush=True)
     from tqdm import tqdm
     bar = tqdm(total=n, initial=len(done), unit="run", disable=args.quiet, desc=sc.name,
                leave=False)
-    runs = execute(sc, todo, args.series, workers=workers, scheduler=client)
     failed = 0
+    for r0, run in from_journal:         # a resumed sweep: its copies of runs done before
+        with guard.protected():
+            jr.write(run, *jr.read(r0))
+        done.add(run)
+        bar.update(1)
+    runs = execute(sc, compute, args.series, workers=workers, scheduler=client)
     try:
         try:
             for run, row, series, status in runs:
                 with guard.protected():
-                    jr.write(run, row, series, status)
-                done.add(run)
-                failed += bool(status)
-                bar.update(1)
+                    for r in (run, *copies.get(run, ())):
+                        jr.write(r, row, series, status)
+                        done.add(r)
+                        failed += bool(status)
+                bar.update(1 + len(copies.get(run, ())))
         finally:
             with guard.protected():
                 runs.close()            # stops the workers of an interrupted sweep

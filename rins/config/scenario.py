@@ -366,13 +366,20 @@ def _read_imu(r):
 # ---------------------------------------------------------------- public API
 
 
+#: sections that an override given as a mapping replaces whole rather than merges into:
+#: a sweep block is one design (``--set 'sweep={runs: 10}'`` is a Monte Carlo of 10 runs,
+#: without the grid written in the file; ``--set sweep.runs=10`` keeps the grid)
+REPLACED_SECTIONS = ("sweep",)
+
+
 def apply_overrides(raw, overrides):
     """New mapping: ``raw`` (loaded YAML, not modified) with ``key=value`` overrides applied.
 
     Keys are dotted (``imu.gyro.bias``) and must be in SCHEMA; values are read as YAML
     (``[0.01 deg/h, 0 deg/h, 0 deg/h]`` is a list, ``true`` a bool), else taken as the
     string. Missing sections are created; a section given as a mapping
-    (``imu={gyro: {bias: 1 deg/h}}``) is merged into the one written, key by key.
+    (``imu={gyro: {bias: 1 deg/h}}``) is merged into the one written, key by key, but
+    the sections of ``REPLACED_SECTIONS`` (``sweep``), which it replaces.
     """
     if isinstance(overrides, str):  # one override, not a sequence of characters
         overrides = [overrides]
@@ -406,7 +413,7 @@ def apply_overrides(raw, overrides):
                 raise
             value = text
         if isinstance(schema, dict) and isinstance(value, dict) and \
-                isinstance(node.get(parts[-1]), dict):
+                isinstance(node.get(parts[-1]), dict) and key not in REPLACED_SECTIONS:
             # a section given as a mapping changes the keys it names, keeps the others
             _merge(node[parts[-1]], value)
         else:

@@ -62,9 +62,55 @@ class Sweep:
         return divmod(int(run), self.runs)
 
     def overrides(self, p):
-        """``key=value`` overrides of grid point ``p`` (values as written)."""
-        return [_override(k, self.written[j][i]) for j, (k, i) in
-                enumerate(zip(self.keys, self.point(p)))]
+        """``key=value`` overrides of grid point ``p`` (values as written); a
+        ``turntable.rate`` of 0 also sets ``turntable.scheme=none`` (the table at rest)."""
+        out, rest = [], []
+        for j, (k, i) in enumerate(zip(self.keys, self.point(p))):
+            first, *more = _value_overrides(k, self.written[j][i], self.values[j][i])
+            out.append(first)
+            rest += more            # last: a grid's own scheme key does not undo it
+        return out + rest
+
+    def representatives(self, base_scheme):
+        """Per grid point, the first grid point of the same scenario (itself if none
+        before it is): points that differ only in keys a table at rest does not read
+        (``AT_REST_UNREAD``: the rate, accelerations, dwells of another scheme) are the
+        same runs, computed once. ``base_scheme``: the turntable scheme of the scenario
+        without its sweep block."""
+        first, out = {}, []
+        scheme_j = self.keys.index("turntable.scheme") if "turntable.scheme" in self.keys \
+            else None
+        rate_j = self.keys.index("turntable.rate") if "turntable.rate" in self.keys else None
+        for p in range(self.n_points):
+            idx = self.point(p)
+            scheme = self.values[scheme_j][idx[scheme_j]] if scheme_j is not None \
+                else base_scheme
+            if rate_j is not None and _is_zero(self.values[rate_j][idx[rate_j]]):
+                scheme = "none"
+            key = tuple(("none" if k == "turntable.scheme" else None)
+                        if scheme == "none" and (k in AT_REST_UNREAD or k == "turntable.scheme")
+                        else json.dumps(self.written[j][i], sort_keys=True)
+                        for j, (k, i) in enumerate(zip(self.keys, idx)))
+            out.append(first.setdefault(key, p))
+        return out
+
+
+#: turntable keys that a table at rest (scheme none) does not read
+AT_REST_UNREAD = ("turntable.rate", "turntable.accel", "turntable.dwell", "turntable.angle",
+                  "turntable.moves", "turntable.inner_axis")
+
+
+def _is_zero(si):
+    return isinstance(si, float) and si == 0.0
+
+
+def _value_overrides(key, written, si):
+    """The overrides of one grid value: ``key=written``, and for a ``turntable.rate`` of 0
+    the table at rest (``turntable.scheme=none``), which a rate of 0 is for any scheme."""
+    out = [_override(key, written)]
+    if key == "turntable.rate" and _is_zero(si):
+        out.append("turntable.scheme=none")
+    return out
 
 
 def _override(key, value):
@@ -130,7 +176,7 @@ def read_sweep(r, raw, build):
                                              "unit, such as [2 deg/s, 6 deg/s]")
         si = []
         for value in vals:
-            _check_value(key, value, base, build)
+            _check_value(key, value, base, build, leaf)
             si.append(_si(leaf, value, key))
         keys.append(key)
         written.append(tuple(vals))
@@ -143,12 +189,18 @@ def read_sweep(r, raw, build):
     return sweep
 
 
-def _check_value(key, value, base, build):
+def _check_value(key, value, base, build, leaf):
     """Build the scenario with ``key`` set to ``value``; its error, renamed to the grid's
     key, if it is not valid."""
     where = f"sweep.grid.{key}"
+    si = None
+    if key == "turntable.rate":         # a rate of 0 is checked as the table at rest
+        try:
+            si = _si(leaf, value, key)
+        except ScenarioError as exc:
+            raise ScenarioError(where, value, exc.expected) from None
     try:
-        build(base, [_override(key, value)])
+        build(base, _value_overrides(key, value, si))
     except ScenarioError as exc:
         if exc.key == key or exc.key is None:
             # the override's own wording names the override; here it is a grid value
