@@ -11,7 +11,12 @@ One page of six panels over time [h], units on every axis:
    labelled, as docs/conventions.md asks);
 4. velocity error east, north, up [m/s];
 5. height error [m];
-6. the turntable's gimbal angles [deg] (outer, inner).
+6. the turntable's gimbal angles [deg], modulo 360 (a line broken where it wraps), with
+   each angle's mean rate in the legend; the inner angle only for a two-axis table (an
+   inner angle that moves).
+
+The title says what was run (the scenario's name, duration, IMU rate and turntable
+scheme, from the stored scenario); legends sit above their panels, never over the data.
 
 Written with matplotlib's Agg backend (no screen needed) as PNG, PDF or SVG by the
 suffix of the output, or as one self-contained HTML page with the PNG embedded. What the
@@ -46,7 +51,44 @@ def _series(path):
         out["angles"] = h.read("/truth/turntable_angles", "f8", (n, 2))
         name = h.attr("/", "name", required=False)
         out["name"] = name if isinstance(name, str) else Path(path).stem
+        out["what"] = _what_was_run(h)
     return out
+
+
+def _what_was_run(h):
+    """'60 h at 100 Hz, turntable continuous 6 deg/s' from the stored scenario's text as
+    written (read as YAML by the guarded loader, never run); '' when it cannot tell."""
+    from .config.scenario import _load_yaml
+    text = h.attr("/", "scenario", required=False)
+    try:
+        raw = _load_yaml(text, "stored scenario") if isinstance(text, str) else None
+    except Exception:               # noqa: BLE001 - a title is not worth an error
+        raw = None
+    if not isinstance(raw, dict):
+        return ""
+    tt = raw.get("turntable") if isinstance(raw.get("turntable"), dict) else {}
+    scheme = str(tt.get("scheme", "none"))
+    parts = [f"{raw['duration']}" if "duration" in raw else "",
+             f"at {raw['imu_rate']}" if "imu_rate" in raw else ""]
+    table = "no turntable" if scheme == "none" else f"turntable {scheme}" + (
+        f" {tt['rate']}" if "rate" in tt and scheme == "continuous" else "")
+    return ", ".join(x for x in (" ".join(p for p in parts if p), table) if x)
+
+
+def _legend(a):
+    """The panel's legend above it, outside the data."""
+    a.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=3, fontsize="small",
+             frameon=False, borderaxespad=0.2)
+
+
+def _wrapped_deg(angle, t):
+    """(angle modulo 360 [deg] with NaN where it wraps, so that a line breaks there; its
+    mean rate [deg/s] over ``t`` [s])."""
+    deg = np.degrees(angle)
+    rate = (deg[-1] - deg[0]) / (t[-1] - t[0]) if len(t) > 1 and t[-1] > t[0] else 0.0
+    w = np.mod(deg, 360.0)
+    jumps = np.flatnonzero(np.abs(np.diff(w)) > 180.0)
+    return np.insert(w, jumps + 1, np.nan), np.insert(t, jumps + 1, np.nan), rate
 
 
 def _text(name):
@@ -68,37 +110,44 @@ def figure(path):
     d = _series(path)
     t = d["t"] / 3600.0
     fig, ax = plt.subplots(3, 2, figsize=(12, 10), sharex=True, constrained_layout=True)
-    fig.suptitle(f"{_text(d['name'])}: navigation errors (computed minus true)")
+    what = f" ({_text(d['what'])})" if d["what"] else ""
+    fig.suptitle(f"{_text(d['name'])}{what}: navigation errors (computed minus true)")
     a = ax[0, 0]
     for key, label in (("north", "north"), ("east", "east"), ("horizontal", "horizontal")):
         a.plot(t, d[key], label=label)
     a.set_ylabel("position error [m]")
-    a.legend(loc="best")
+    _legend(a)
     right = a.secondary_yaxis("right", functions=(lambda m: m / NMI_M, lambda n: n * NMI_M))
     right.set_ylabel("[nmi]")
     a = ax[0, 1]
     a.plot(t, d["phi"][:, 0] / ARCSEC_RAD, label="phi_E")
     a.plot(t, d["phi"][:, 1] / ARCSEC_RAD, label="phi_N")
     a.set_ylabel("level misalignment [arcsec]")
-    a.legend(loc="best")
+    _legend(a)
     a = ax[1, 0]
     a.plot(t, d["phi"][:, 2] / ARCSEC_RAD, label="phi_U (azimuth misalignment)")
     a.plot(t, d["euler"][:, 0] / ARCSEC_RAD, "--", label="body heading error")
     a.set_ylabel("azimuth / heading error [arcsec]")
-    a.legend(loc="best")
+    _legend(a)
     a = ax[1, 1]
     for i, c in enumerate("ENU"):
         a.plot(t, d["dv"][:, i], label=f"dV_{c}")
     a.set_ylabel("velocity error [m/s]")
-    a.legend(loc="best")
+    _legend(a)
     a = ax[2, 0]
     a.plot(t, d["dh"], color="C4")
     a.set_ylabel("height error [m]")
     a = ax[2, 1]
-    a.plot(t, np.degrees(d["angles"][:, 0]), label="outer (alpha)")
-    a.plot(t, np.degrees(d["angles"][:, 1]), label="inner (beta)")
-    a.set_ylabel("turntable angle [deg]")
-    a.legend(loc="best")
+    inner = d["angles"][:, 1]
+    for col, label in ((0, "outer (alpha)"), (1, "inner (beta)")):
+        if col == 1 and not np.any(inner != inner[0]):
+            continue                    # a single-axis table (or an inner axis at rest)
+        w, tw, rate = _wrapped_deg(d["angles"][:, col], d["t"])
+        a.plot(tw / 3600.0, w, lw=0.8, label=f"{label}, mean rate {rate:.4g} deg/s")
+    a.set_ylim(-5, 365)
+    a.set_yticks([0, 90, 180, 270, 360])
+    a.set_ylabel("turntable angle, modulo 360 [deg]")
+    _legend(a)
     for a in ax[-1]:
         a.set_xlabel("time [h]")
     for a in ax.ravel():

@@ -70,3 +70,52 @@ def test_a_report_made_meanwhile_is_not_replaced(tmp_path, dataset, monkeypatch,
     assert err.count("\n") == 1 and "cannot write" in err and str(out) in err, err
     assert out.read_bytes() == b"the first report"
     assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith("r.")) == ["r.png"]
+
+
+def _angle_panel(fig):
+    return [a for a in fig.axes if a.get_ylabel().startswith("turntable angle")][0]
+
+
+@pytest.fixture(scope="module")
+def single_axis(tmp_path_factory):
+    from rins.config import load_scenario
+    from rins.dataset import write_dataset
+    from rins.simulation import simulate
+    path = tmp_path_factory.mktemp("plot1") / "rot.h5"
+    sc = load_scenario(SCENARIOS / "paper-3.1-rotating.yaml", ["duration=10 min"])
+    write_dataset(path, simulate(sc))
+    return path
+
+
+def test_the_angles_are_wrapped_with_their_rate_and_the_inner_only_for_two_axes(
+        dataset, single_axis):
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from rins.plot import figure
+    for path, lines in ((single_axis, 1), (dataset, 2)):
+        fig = figure(path)
+        a = _angle_panel(fig)
+        assert len(a.get_lines()) == lines, path
+        for line in a.get_lines():
+            y = np.asarray(line.get_ydata(), float)
+            assert np.nanmin(y) >= 0 and np.nanmax(y) < 360 and np.isnan(y).any() == (
+                np.nanmax(y) - np.nanmin(y) > 180)
+        labels = [t.get_text() for t in a.get_legend().get_texts()]
+        if lines == 1:
+            # the paper's table: 5 deg/s about z, counter-clockwise (docs/schemes.md)
+            assert labels == ["outer (alpha), mean rate 5 deg/s"], labels
+        plt.close(fig)
+
+
+def test_legends_sit_outside_the_data_and_the_title_says_what_was_run(single_axis):
+    import matplotlib.pyplot as plt
+    from rins.plot import figure
+    fig = figure(single_axis)
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    assert "(10 min at 100 Hz, turntable continuous 5 deg/s)" in fig._suptitle.get_text()
+    for a in fig.axes:
+        leg = a.get_legend()
+        if leg is not None:
+            assert leg.get_window_extent(renderer).y0 >= a.get_window_extent(renderer).y1 - 1
+    plt.close(fig)

@@ -2,12 +2,20 @@
 
 * A grid sweep: the final errors (horizontal [m], latitude [arcsec], phi_U [arcsec],
   dV_N [m/s]) against the first swept key (in the unit its values were written in), one
-  line per combination of the other keys: the mean, the mean +- 1 sigma and the
-  5-95 % band over the Monte Carlo runs, the median, and the mean +- the linear
-  covariance's 1-sigma where it applies.
-* A pure Monte Carlo with ``--series``: the same bands of the error series over time [h].
+  colour per combination of the other keys: the mean and the 5-95 % band over the Monte
+  Carlo runs, and the spreads compared about zero: +- the runs' 1 sigma (dashed) beside
+  +- the linear covariance's 1-sigma (dotted, where it applies). The theory gives a
+  spread, not the runs' mean, so its band is drawn about zero rather than about a noisy
+  sample mean. A grid sweep run with ``--series`` gets two more rows of panels: the mean
+  error series over time [h] of each grid point, in its group's colour, darker for later
+  values of the first key.
+* A pure Monte Carlo with ``--series``: the mean, +- 1 sigma, 5-95 % band and median of
+  the error series over time [h], and +- the linear 1-sigma about zero.
 * A pure Monte Carlo without series: histograms of the final errors, with the normal
   density of the linear 1-sigma (about the sample mean) over them.
+
+Legends sit outside the panels (one legend a figure, below them): colours name the grid
+points, line and band styles the statistics.
 """
 import numpy as np
 
@@ -63,104 +71,181 @@ def figure(path):
     from .output import read
     data = read(path)
     a = data["attrs"]
-    fig, ax = plt.subplots(2, 2, figsize=(12, 9), constrained_layout=True)
+    series = bool(a["keys"]) and bool(data["series_stats"])
+    fig, ax = plt.subplots(4 if series else 2, 2, figsize=(12, 16 if series else 9.5),
+                           layout="constrained")
     if a["keys"]:
-        _grid(fig, ax, data)
+        handles = _grid(fig, ax[:2], data)
+        if series:
+            handles += _grid_series(ax[2:], data)
     elif data["series_stats"]:
-        _over_time(fig, ax, data)
+        handles = _over_time(fig, ax, data)
     else:
-        _histograms(fig, ax, data)
+        handles = _histograms(fig, ax, data)
     for x in ax.ravel():
         x.grid(True, alpha=0.3)
+    fig.legend(handles=handles, loc="outside lower center", ncol=min(4, len(handles)),
+               fontsize=9, frameon=False)
     return fig
 
 
-def _grid(fig, ax, data):
-    a, st, lin = data["attrs"], data["stats"], data["linear"]
-    keys = a["keys"]
-    key = keys[0]
-    x_vals, unit, ticks = _axis_values(data, key)
+def _style_handles(linear):
+    """Legend entries of the statistics' styles (grey: the colours are the points')."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+    out = [Line2D([], [], color="0.3", marker="o", label="mean of the runs"),
+           Patch(color="0.3", alpha=0.15, label="5-95 % of the runs"),
+           Line2D([], [], color="0.3", ls="--", label="+- 1 sigma of the runs, about 0")]
+    if linear:
+        out.append(Line2D([], [], color="k", ls=":", lw=1.5,
+                          label="+- 1 sigma, linear covariance, about 0"))
+    return out
+
+
+def _groups(data):
+    """({other keys' indices: [points]}, point indices (P, keys)) of a grid sweep."""
+    keys = data["attrs"]["keys"]
     sizes = [len(data["written"][k]) for k in keys]
-    P = int(a["points"])
-    idx = np.array([np.unravel_index(p, sizes) for p in range(P)])
+    idx = np.array([np.unravel_index(p, sizes) for p in range(int(data["attrs"]["points"]))])
     groups = {}
-    for p in range(P):
+    for p in range(len(idx)):
         groups.setdefault(tuple(idx[p][1:]), []).append(p)
-    fig.suptitle(f"{_text(a['name'])}: final errors against {_text(key)} over "
-                 f"{a['runs_per_point']} Monte Carlo run(s) per point")
+    return dict(sorted(groups.items())), idx
+
+
+def _group_label(data, rest):
+    keys = data["attrs"]["keys"]
+    return ", ".join(f"{_text(k)} = {_text(data['written'][k][i])}"
+                     for k, i in zip(keys[1:], rest))
+
+
+def _grid(fig, ax, data):
+    from matplotlib.lines import Line2D
+    a, st, lin = data["attrs"], data["stats"], data["linear"]
+    key = a["keys"][0]
+    x_vals, unit, ticks = _axis_values(data, key)
+    groups, idx = _groups(data)
+    fig.suptitle(f"{_text(a['name'])}: final errors against {_text(key)}, "
+                 f"{a['runs_per_point']} Monte Carlo run(s) per grid point")
+    linear = False
     for x, (title, yunit, col, comp, factor, _) in zip(ax.ravel(), PANELS):
-        for g, (rest, pts) in enumerate(sorted(groups.items())):
+        for g, (rest, pts) in enumerate(groups.items()):
             pts = sorted(pts, key=lambda p: idx[p][0])
             xs = x_vals[[idx[p][0] for p in pts]]
             s = {name: _pick(st[col][name][pts], comp) * factor
-                 for name in ("mean", "std", "p5", "p50", "p95")}
-            label = ", ".join(f"{_text(k)} = {_text(data['written'][k][i])}"
-                              for k, i in zip(keys[1:], rest))
+                 for name in ("mean", "std", "p5", "p95")}
             c = f"C{g % 10}"
-            x.plot(xs, s["mean"], "o-", color=c, label=f"mean{' ' + label if label else ''}")
-            x.fill_between(xs, s["mean"] - s["std"], s["mean"] + s["std"], color=c,
-                           alpha=0.3, label="mean +- 1 sigma" if g == 0 else None)
-            x.fill_between(xs, s["p5"], s["p95"], color=c, alpha=0.12,
-                           label="5-95 %" if g == 0 else None)
-            x.plot(xs, s["p50"], "--", color=c, lw=1, label="median" if g == 0 else None)
+            x.plot(xs, s["mean"], "o-", color=c)
+            x.fill_between(xs, s["p5"], s["p95"], color=c, alpha=0.15, lw=0)
+            x.plot(xs, s["std"], "--", color=c, lw=1)
+            x.plot(xs, -s["std"], "--", color=c, lw=1)
             sig = lin.get(col)
             if sig is not None:
                 sg = _pick(sig[pts], comp) * factor
                 if np.isfinite(sg).any():
-                    x.plot(xs, s["mean"] + sg, ":", color="k", lw=1.2,
-                           label="mean +- linear 1-sigma" if g == 0 else None)
-                    x.plot(xs, s["mean"] - sg, ":", color="k", lw=1.2)
+                    linear = True
+                    x.plot(xs, sg, ":", color="k", lw=1.5)
+                    x.plot(xs, -sg, ":", color="k", lw=1.5)
+        x.axhline(0.0, color="0.5", lw=0.6)
         x.set_title(title)
         x.set_ylabel(f"final {title} [{yunit}]")
         x.set_xlabel(_text(f"{key} [{unit}]" if unit else key))
         if ticks is not None:
             x.set_xticks(x_vals, [_text(t) for t in ticks])
-        x.legend(loc="best", fontsize=8)
+    handles = _style_handles(linear)
+    if len(groups) > 1:
+        handles += [Line2D([], [], color=f"C{g % 10}", lw=3, label=_group_label(data, rest))
+                    for g, rest in enumerate(groups)]
+    return handles
+
+
+def _grid_series(ax, data):
+    """The mean error series of each grid point over time: the colour of its group (as in
+    the panels above), darker for later values of the first key. Returns the legend
+    entries of those shades."""
+    from matplotlib.lines import Line2D
+    a = data["attrs"]
+    key = a["keys"][0]
+    groups, idx = _groups(data)
+    written = data["written"][key]
+
+    def shade(i):
+        return 0.3 + 0.7 * (i + 1) / len(written)
+    for x, (title, yunit, _, comp, factor, q) in zip(ax.ravel(), PANELS):
+        for p, s in sorted(data["series_stats"].items()):
+            g = list(groups).index(tuple(idx[p][1:]))
+            x.plot(s["t"] / 3600.0, _pick(s[q]["mean"], comp) * factor, color=f"C{g % 10}",
+                   alpha=shade(idx[p][0]), lw=1.3)
+        x.axhline(0.0, color="0.5", lw=0.6)
+        x.set_title(f"{title}, mean of the runs")
+        x.set_ylabel(f"{title} [{yunit}]")
+        x.set_xlabel("time [h]")
+    return [Line2D([], [], color="0.2", alpha=shade(i), lw=2,
+                   label=_text(f"{key} = {w} (over time)")) for i, w in enumerate(written)]
 
 
 def _over_time(fig, ax, data):
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
     a = data["attrs"]
     s = data["series_stats"][0]
     t = s["t"] / 3600.0
     n = int(data["stats"]["n"][0])
     fig.suptitle(f"{_text(a['name'])}: error series over {n} Monte Carlo runs")
+    linear = False
     for x, (title, yunit, _, comp, factor, q) in zip(ax.ravel(), PANELS):
         st = {name: _pick(s[q][name], comp) * factor for name in ("mean", "std", "p5", "p95",
                                                                   "p50")}
-        x.plot(t, st["mean"], color="C0", label="mean")
+        x.plot(t, st["mean"], color="C0")
         x.fill_between(t, st["mean"] - st["std"], st["mean"] + st["std"], color="C0",
-                       alpha=0.3, label="mean +- 1 sigma")
-        x.fill_between(t, st["p5"], st["p95"], color="C0", alpha=0.12, label="5-95 %")
-        x.plot(t, st["p50"], "--", color="C0", lw=1, label="median")
+                       alpha=0.3, lw=0)
+        x.fill_between(t, st["p5"], st["p95"], color="C0", alpha=0.12, lw=0)
+        x.plot(t, st["p50"], "--", color="C0", lw=1)
         lin = s.get("linear", {}).get(q)
         if lin is not None:
+            linear = True
             sg = _pick(lin, comp) * factor
-            x.plot(t, st["mean"] + sg, ":", color="k", label="mean +- linear 1-sigma")
-            x.plot(t, st["mean"] - sg, ":", color="k")
+            x.plot(t, sg, ":", color="k", lw=1.5)
+            x.plot(t, -sg, ":", color="k", lw=1.5)
         x.set_title(title)
         x.set_ylabel(f"{title} [{yunit}]")
         x.set_xlabel("time [h]")
-        x.legend(loc="best", fontsize=8)
+    handles = [Line2D([], [], color="C0", label="mean of the runs"),
+               Patch(color="C0", alpha=0.3, label="mean +- 1 sigma of the runs"),
+               Patch(color="C0", alpha=0.12, label="5-95 % of the runs"),
+               Line2D([], [], color="C0", ls="--", lw=1, label="median")]
+    if linear:
+        handles.append(Line2D([], [], color="k", ls=":", lw=1.5,
+                              label="+- 1 sigma, linear covariance, about 0"))
+    return handles
 
 
 def _histograms(fig, ax, data):
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
     a, summ, lin = data["attrs"], data["summary"], data["linear"]
     ok = np.array([s == "" for s in summ["status"]])
     fig.suptitle(f"{_text(a['name'])}: final errors of {int(ok.sum())} Monte Carlo runs")
+    linear = False
     for x, (title, yunit, col, comp, factor, _) in zip(ax.ravel(), PANELS):
         v = _pick(summ[col][ok], comp) * factor
         v = v[np.isfinite(v)]
         if v.size:
             x.hist(v, bins=max(5, min(40, int(np.sqrt(v.size)) + 1)), density=True,
-                   color="C0", alpha=0.6, label="runs")
+                   color="C0", alpha=0.6)
         sig = lin.get(col)
         if sig is not None and v.size:
             sg = float(_pick(sig[0], comp)) * factor
             if np.isfinite(sg) and sg > 0:
+                linear = True
                 xs = np.linspace(v.mean() - 4 * sg, v.mean() + 4 * sg, 200)
                 x.plot(xs, np.exp(-0.5 * ((xs - v.mean()) / sg) ** 2) / (sg * np.sqrt(2 * np.pi)),
-                       "k:", label="normal, linear 1-sigma")
+                       "k:")
         x.set_title(title)
         x.set_xlabel(f"final {title} [{yunit}]")
         x.set_ylabel(f"density [1/{yunit}]")
-        x.legend(loc="best", fontsize=8)
+    handles = [Patch(color="C0", alpha=0.6, label="runs")]
+    if linear:
+        handles.append(Line2D([], [], color="k", ls=":",
+                              label="normal density, linear 1-sigma, about the runs' mean"))
+    return handles

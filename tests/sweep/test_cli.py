@@ -270,3 +270,27 @@ def test_a_huge_grid_and_too_many_workers_are_refused_at_once(tmp_path, capsys):
     sc = write(tmp_path, "{runs: 2}", name="w")
     _refused(["sweep", str(sc), "-o", str(tmp_path / "o.h5"), "--workers", "64"], capsys,
              "--workers")
+
+
+def test_sweep_figures_keep_legends_off_the_data_and_draw_the_theory_about_zero(sweeps,
+                                                                               tmp_path):
+    import matplotlib.pyplot as plt
+    from rins.sweep.plot import figure
+    for label in ("grid", "series", "mc"):
+        fig = figure(sweeps[label])
+        assert all(a.get_legend() is None for a in fig.axes) and len(fig.legends) == 1
+        if label != "mc":
+            for a in fig.axes:
+                dotted = [ln.get_ydata() for ln in a.get_lines() if ln.get_linestyle() == ":"]
+                for up, down in zip(dotted[::2], dotted[1::2]):
+                    assert np.array_equal(np.asarray(up), -np.asarray(down))
+        plt.close(fig)
+    # a grid sweep with --series: its series drawn below the final values
+    sc = write(tmp_path, "{grid: {turntable.rate: [2 deg/s, 6 deg/s]}, runs: 2}")
+    out = tmp_path / "gs.h5"
+    assert main(["sweep", str(sc), "-o", str(out), "--workers", "1", "-q", "--series"]) == 0
+    fig = figure(out)
+    over_time = [a for a in fig.axes if a.get_xlabel() == "time [h]"]
+    assert len(fig.axes) == 8 and len(over_time) == 4
+    assert all(len(a.get_lines()) == 2 + 1 for a in over_time)   # two points and the zero
+    plt.close(fig)
