@@ -28,6 +28,7 @@ COMMANDS = {
     "filter": "closed-loop Kalman filter of a dataset's IMU and aiding streams",
     "mechanize": "navigate a recorded IMU stream (rins.mechanize)",
     "plot": "figures of a dataset's errors and turntable angles",
+    "export": "a dataset's groups as CSV files (bracketed-unit or gnss-ins-sim layout)",
 }
 
 

@@ -147,6 +147,54 @@ def output_path(given, *, default=None, inputs=(), force=False, suffixes=None,
     return out, missing[::-1]
 
 
+def output_folder(given, *, inputs=(), force=False, what="a folder for the files"):
+    """The output folder of a command that writes several files (``rins export``),
+    checked before any work as ``output_path`` checks a file; UsageError (one line) when
+    it cannot be written. Returns (path, the folders above it the command will create,
+    outermost first; the folder itself is made by the writer). Refused: an empty path, a
+    path that is a file, a link, a device, one of the ``inputs`` ((label, path)), an
+    existing folder that holds anything without ``force``, a path below a file, a parent
+    folder this user may not write."""
+    if given is None or not str(given).strip():
+        raise UsageError(f"--output: got '{given or ''}', expected {what}")
+    if "\0" in given:
+        raise UsageError(f"--output: got {given!r}, expected a path without NUL")
+    out = Path(given.rstrip("/\\") or given)
+    try:
+        st = os.lstat(out)
+    except (FileNotFoundError, NotADirectoryError):
+        st = None
+    except OSError as e:
+        raise UsageError(f"output '{out}': {e.strerror}") from None
+    if st is not None:
+        for label, name in inputs:
+            if name is not None and _same_file(out, name):
+                raise UsageError(f"output '{out}' is the {label} itself; choose another -o")
+        if not stat.S_ISDIR(st.st_mode):
+            kind = "a file" if stat.S_ISREG(st.st_mode) else _kind(st.st_mode)
+            raise UsageError(f"output '{out}' is {kind}, expected {what}: choose another -o")
+        try:
+            full = next(os.scandir(out), None) is not None
+        except OSError as e:
+            raise UsageError(f"output '{out}': {e.strerror}") from None
+        if full and not force:
+            raise UsageError(f"output folder '{out}' exists and is not empty; pass --force to "
+                             "write into it (files of the same names are replaced)")
+        if not os.access(out, os.W_OK | os.X_OK):
+            raise UsageError(f"output '{out}': the folder is not writable")
+    missing, parent = [], out.parent
+    while not parent.exists():
+        if parent.is_symlink():
+            raise UsageError(f"output '{out}': '{parent}' is a broken link")
+        missing.append(parent)
+        parent = parent.parent
+    if not parent.is_dir():
+        raise UsageError(f"output '{out}': '{parent}' is a file, not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise UsageError(f"output '{out}': the folder '{parent}' is not writable")
+    return out, missing[::-1]
+
+
 def _same_file(a, b):
     try:
         return os.path.samefile(a, b)

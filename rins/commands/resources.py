@@ -46,6 +46,8 @@ PLOT_ROW_MEMORY = 44 * 8 * 4     # B per row read for a figure, with matplotlib'
 JOURNAL_RUN_DISK = 4096          # B per run file of a sweep's journal (a summary row)
 FIGURE_DISK = 2**20              # B: a report (PNG, PDF, SVG or HTML) at most
 FILTER_BASE_MEMORY = 80 * 2**20  # B: scipy, filterpy, the filter's matrices
+EXPORT_CELL_DISK = 25            # B per exported value: '%.17g' is at most 24 characters
+EXPORT_BLOCK_MEMORY = 64 * 2**20  # B: a block of rows as floats, Python floats and text
 
 #: seconds per unit on the reference machine (the 2-core machine of ``tools.estimates``)
 SECONDS = {
@@ -66,6 +68,7 @@ SECONDS = {
     "mechanize_sample": 1.9e-7,   # one recorded sample read and navigated
     "plot_row": 1.25e-5,          # one row read and drawn
     "plot": 1.25,                 # matplotlib's import and the figure's save
+    "export_cell": 7e-7,          # one value read, scaled and written as '%.17g' text
 }
 #: the probe's seconds on the reference machine (``speed_factor``)
 PROBE_REFERENCE_S = 0.004
@@ -185,6 +188,12 @@ def estimate_mechanize(sc):
     memory = BASE_MEMORY + STREAM_MEMORY
     return Estimate(memory, FILE_DISK + sc.n_out * ROW_DISK, 1,
                     _seconds(mechanize_start=1, mechanize_sample=sc.n_steps, row=sc.n_out))
+
+
+def estimate_export(cells, files):
+    """``rins export`` of ``cells`` values into ``files`` CSV files, streamed in blocks."""
+    return Estimate(BASE_MEMORY + EXPORT_BLOCK_MEMORY, cells * EXPORT_CELL_DISK, files,
+                    _seconds(export_cell=cells))
 
 
 def estimate_plot(rows):
