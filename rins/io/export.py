@@ -58,6 +58,7 @@ BLOCK_ROWS = 1 << 14             # rows read and formatted at a time: a dataset 
 FLOAT_FORMAT = "%.17g"           # 17 significant digits: every float64 reads back exactly
 DEG = 180.0 / math.pi
 SCENARIO_FILE = "scenario.yaml"
+LABELS = ("enu", "hpr", "quaternion", "gimbal", "xyz")   # rins.dataset.LABEL_DIMS: text
 #: the widest text of one '%.17g' value and its comma: '-1.2345678901234567e-308,'
 CELL_BYTES = 25
 
@@ -210,9 +211,11 @@ def _aiding_tables(h):
         h.group(p)
         n = _rows(h, p)
         cols = [Column("t [s]", f"{p}/t")]
-        for k in h.group(p):
-            if k == "t" or k in ("enu", "hpr", "quaternion", "gimbal", "xyz"):
-                continue
+        # the values in the order of the stream's table (lat, lon, h, v_n), then any other
+        from ..aiding.models import STREAM_META
+        stored = [k for k in h.group(p) if k != "t" and k not in LABELS]
+        order = [k for k in STREAM_META.get(sensor, {}) if k in stored]
+        for k in order + sorted(set(stored) - set(order)):
             ds = h.dataset(f"{p}/{k}", "f8")
             unit = h.attr(f"{p}/{k}", "units", "str", required=False) or "1"
             factor, shown = (DEG, "deg") if unit == "rad" else (1.0, unit)

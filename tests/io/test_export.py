@@ -95,9 +95,8 @@ def test_every_group_reads_back_to_the_dataset(car):
     with h5py.File(path, "r") as f:
         gn = {k: f["aiding/gnss"][k][()] for k in ("t", "lat", "lon", "h", "v_n")}
     header, v = read_csv(out / "aiding-gnss.csv")
-    assert header == ["t [s]", "h [m]", "lat [deg]", "lon [deg]", "vE [m/s]", "vN [m/s]",
-                      "vU [m/s]"] or sorted(header) == sorted(
-        ["t [s]", "h [m]", "lat [deg]", "lon [deg]", "vE [m/s]", "vN [m/s]", "vU [m/s]"])
+    assert header == ["t [s]", "lat [deg]", "lon [deg]", "h [m]", "vE [m/s]", "vN [m/s]",
+                      "vU [m/s]"]
     col = {h: v[:, i] for i, h in enumerate(header)}
     np.testing.assert_array_equal(col["t [s]"], gn["t"])
     np.testing.assert_allclose(col["lat [deg]"] * deg, gn["lat"], rtol=4e-16, atol=0)
