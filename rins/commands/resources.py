@@ -68,7 +68,7 @@ SECONDS = {
     "mechanize_sample": 1.9e-7,   # one recorded sample read and navigated
     "plot_row": 1.25e-5,          # one row read and drawn
     "plot": 1.25,                 # matplotlib's import and the figure's save
-    "export_cell": 7e-7,          # one value read, scaled and written as '%.17g' text
+    "export_cell": 5.5e-7,        # one value read, scaled and written as '%.17g' text
 }
 #: the probe's seconds on the reference machine (``speed_factor``)
 PROBE_REFERENCE_S = 0.004
