@@ -46,8 +46,13 @@ def main(args):
     except OSError as e:
         return base.fail(f"dataset '{src}': cannot read it ({e.strerror or e})")
     for name in plan.names:
+        # only regular files are replaced (never the input, a folder, a link or a device):
+        # checked for every file before the first is moved into place
         if base._same_file(out / name, src):
             return base.fail(f"output '{out / name}' is the dataset itself; choose another -o")
+        if (out / name).is_symlink() or ((out / name).exists() and not (out / name).is_file()):
+            return base.fail(f"output '{out / name}' exists and is not a regular file; rins "
+                             "replaces only regular files: choose another -o")
     base.check_budget(estimate_export(plan.cells, len(plan.names)), out, args,
                       "export fewer groups (--groups)")
     guard = args.guard

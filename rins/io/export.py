@@ -315,7 +315,8 @@ def _sim_tables(h, groups, dt, inner):
                 continue
             p = "/aiding/gnss"
             n = _rows(h, p)
-            h.dataset(f"{p}/lat", "f8", (n,)), h.dataset(f"{p}/v_n", "f8", (n, 3))
+            for k, shape in (("lat", (n,)), ("lon", (n,)), ("h", (n,)), ("v_n", (n, 3))):
+                h.dataset(f"{p}/{k}", "f8", shape)
             tables.append(Table("gps_time.csv", [Column("gps_time (sec)", f"{p}/t")], n))
             tables.append(Table("gps-0.csv", [
                 Column("gps_lat (deg)", f"{p}/lat", None, DEG),
@@ -383,7 +384,8 @@ def _format(block):
     """The CSV text of a (rows, columns) float block, '%.17g' each value."""
     rows, cols = block.shape
     line = ",".join([FLOAT_FORMAT] * cols) + "\n"
-    # one '%' over the whole block: 3x faster than a format per row
+    # one "%" over the whole block: 1.5x faster than a format per row (0.32 against 0.47 s
+    # for 65536 rows of 7 values)
     return (line * rows) % tuple(block.ravel().tolist())
 
 

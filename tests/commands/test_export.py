@@ -24,7 +24,9 @@ def datasets(tmp_path_factory):
 
 
 def snapshot(folder):
-    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+    """{name: bytes (None for a folder)} of everything below ``folder``."""
+    return {str(p.relative_to(folder)): None if p.is_dir() else p.read_bytes()
+            for p in sorted(folder.rglob("*"))}
 
 
 def run_rins(cwd, *args):
@@ -35,7 +37,7 @@ def run_rins(cwd, *args):
     import sys
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     return subprocess.run([sys.executable, "-m", "rins.cli", *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True, env=env)
+                          check=False, capture_output=True, text=True, env=env)
 
 
 def test_the_command_writes_the_folder(datasets, tmp_path):
@@ -71,6 +73,8 @@ def test_the_command_writes_the_folder(datasets, tmp_path):
     (lambda d, t: t.joinpath("out").write_text("a file"),
      lambda d, t: [d / "imu.h5", "-o", t / "out", "--force"], ["is a file", "a folder"]),
     (None, lambda d, t: [d / "imu.h5", "-o", d / "imu.h5", "--force"], ["the dataset itself"]),
+    (lambda d, t: (t / "out" / "nav.csv").mkdir(parents=True),
+     lambda d, t: [d / "imu.h5", "-o", t / "out", "--force"], ["nav.csv", "not a regular file"]),
     (None, lambda d, t: [d / "imu.h5", "-o", t / "out", "--max-disk", "1 KB"],
      ["--max-disk 1 KB"]),
     (None, lambda d, t: [t / "missing.h5", "-o", t / "out"], ["missing.h5", "no such file"]),
@@ -118,3 +122,33 @@ def test_the_estimate_grows_with_the_values():
     # the disk bound holds the widest value '%.17g' writes, and its comma
     assert len("%.17g," % -np.nextafter(0, 1)) <= EXPORT_CELL_DISK
     assert len("%.17g," % -1.2345678901234567e-300) <= EXPORT_CELL_DISK
+
+
+def test_a_signal_mid_export_leaves_nothing(tmp_path):
+    """SIGINT while the files are written (the temporary folder seen): exit 130, one line,
+    no folder and no temporary folder left."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    sc = load_scenario(SCENARIOS / "paper-3.1-rotating.yaml", ["duration=1 h",
+                                                                "output.imu=true"])
+    with DatasetWriter(tmp_path / "big.h5", sc, imu=True) as w:
+        simulate(sc, sink=w.sink, imu_sink=w.imu_sink)
+    work = tmp_path / "work"
+    work.mkdir()
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.Popen([sys.executable, "-m", "rins.cli", "export", str(tmp_path / "big.h5"),
+                             "-o", str(work / "out"), "--groups", "imu"], cwd=tmp_path, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while not list(work.glob(".out.*.tmp/imu.csv")) and time.monotonic() < deadline \
+            and proc.poll() is None:
+        time.sleep(0.01)
+    assert proc.poll() is None, "the export ended before the signal: make the dataset longer"
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines() == ["rins: interrupted (SIGINT); no output written"]
+    assert list(work.iterdir()) == []
