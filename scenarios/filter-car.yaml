@@ -1,6 +1,7 @@
 # The reference filter's moving case (docs/filter.md, `python -m tools.filter_checks`):
-# a car with a tactical MEMS IMU (ADIS16488 class) driving 30 min with turns, aided by
-# 1 Hz GNSS that drops out for 60 s at 15 min, in the middle of a turn.
+# a car with a tactical MEMS IMU (ADIS16488 class) on a table turning at 6 deg/s, driving
+# 30 min with flat turns (a car does not bank), aided by 1 Hz GNSS that drops out for
+# 60 s at 15 min, in the middle of a turn.
 name: filter-car
 duration: 30 min
 imu_rate: 100 Hz
@@ -13,19 +14,20 @@ trajectory:
     - {type: static, duration: 60 s}
     - {type: accelerate, speed: 15 m/s, duration: 20 s}
     - {type: cruise, duration: 100 s}
-    - {type: turn, angle: 90 deg, rate: 5 deg/s}
+    - {type: turn, angle: 90 deg, rate: 5 deg/s, bank: flat}
     - {type: cruise, duration: 120 s}
-    - {type: turn, angle: -120 deg, rate: 6 deg/s}
+    - {type: turn, angle: -120 deg, rate: 6 deg/s, bank: flat}
     - {type: cruise, duration: 150 s}
-    - {type: turn, angle: 150 deg, rate: 5 deg/s}
+    - {type: turn, angle: 150 deg, rate: 5 deg/s, bank: flat}
     - {type: cruise, duration: 200 s}
-    - {type: turn, angle: -90 deg, rate: 3 deg/s}
+    - {type: turn, angle: -90 deg, rate: 3 deg/s, bank: flat}
     - {type: cruise, duration: 120 s}
-    - {type: turn, angle: 180 deg, rate: 6 deg/s}
+    - {type: turn, angle: 180 deg, rate: 6 deg/s, bank: flat}
     - {type: cruise, duration: 150 s}
-    - {type: turn, angle: -60 deg, rate: 4 deg/s}
+    - {type: turn, angle: -60 deg, rate: 4 deg/s, bank: flat}
     - {type: cruise, duration: 200 s}
     - {type: accelerate, speed: 0 m/s, duration: 20 s}
+turntable: {scheme: continuous, rate: 6 deg/s}
 imu: {preset: tactical_mems}
 navigation:
   vertical: free

@@ -55,3 +55,10 @@ def test_the_examples_of_a_page_run_as_written(page, tmp_path):
         r = subprocess.run([sys.executable, "-m", "rins.cli", *args[1:]], cwd=tmp_path,
                            capture_output=True, text=True, timeout=600)
         assert r.returncode == 0, f"{page.name}: {cmd}\n{r.stderr[-2000:]}"
+
+
+def test_docs_scenario_lists_every_shipped_scenario():
+    page = (ROOT / "docs" / "scenario.md").read_text()
+    listed = set(re.findall(r"^\| `([\w.-]+\.yaml)` \|", page, re.M))
+    shipped = {p.name for p in (ROOT / "scenarios").glob("*.yaml")}
+    assert listed == shipped, (sorted(shipped - listed), sorted(listed - shipped))

@@ -1,4 +1,4 @@
-"""The baro-aided vertical channel (``navigation.vertical: baro``, issue 14) on the shipped
+"""The baro-aided vertical channel (``navigation.vertical: baro``, docs/motion.md) on the shipped
 voyage extended to 24 h with a navigation-grade IMU: the free, fixed and baro channels
 side by side. Printed (and written to results/baro-checks.md): the largest height error
 after the first hour against 3 x the baro noise plus its bias, and the horizontal error

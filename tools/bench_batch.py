@@ -8,23 +8,8 @@ ns per trajectory-step of the full-rate loop (increments, sensor errors, mechani
 without the output-rate error post-processing), 10 min of the static rotating paper
 scenario at 100 Hz, K = 256 trajectories, best of 3; the single-trajectory figure is
 ``simulate``'s static path on one thread (``timing['full_rate']``).
-Targets (issue 13): below 10 ns without noise and below 20 ns with noise on 2 cores.
-
-Measured on this 2-core machine (load average 1.1; nav_stage in six loops), single /
-batch 1 thread / batch 2 threads [ns per trajectory-step]: no noise 80.5 / 18.7 / 9.8,
-white noise 97.1 / 34.1 / 17.7, white noise + Gauss-Markov 109.4 / 41.1 / 21.3,
-navigation preset 124.7 / 55.2 / 28.5: below both targets without noise and with white
-noise; each Markov bias state costs more beside it (the six normals ~17 ns per core, a
-Markov triad ~4 ns).
-Against the kernel before the six loops, interleaved in one process
-(load 1.6), 1 / 2 threads: 20.5 / 11.4 -> 18.5 / 10.7, 44.1 / 23.8 -> 42.2 / 23.1,
-59.0 / 31.0 -> 57.7 / 30.4. With the other core busy, two threads run no faster than one.
-Tried and dropped: both sensors' Markov states from one hashed word (ten-bit
-innovations, six to a word, a field in three integer operations and one multiply-add):
-against the kernel before, interleaved in one process on a slow hour (the machine ran
-these cases 40-60 % slower than above), 1 thread: white noise + Gauss-Markov 43.0 against
-44.0 ns, navigation preset 56.8 against 60.6 ns (best of 6; medians 44.1 / 44.3 and
-74.9 / 76.9): a gain within the noise, for new draws.
+Targets: below 10 ns without noise and below 20 ns with noise on 2 cores. The section
+prints its figures and ratios; docs/performance.md keeps the last output.
 A quicker look (2 min, cases and threads to choose): ``python -m tools.batch_quick``.
 """
 import os

@@ -14,9 +14,9 @@ while being typed), which prints per kernel: the number of specialisations, the 
 inside its own compile less those of the callees compiled meanwhile (self), and with them
 (total), and the timeline of the top-level compiles of the run and of its helper (the
 forked helper inherits the event listener), with the moment the helper is started.
-``--baseline DIR`` instead alternates cold runs of another checkout and of this one. Target
-(issue 13): the ship scenario cold in <= 10 s on this 2-core machine, the warm start
-unchanged.
+``--baseline DIR`` instead alternates cold runs of another checkout and of this one. Targets:
+the ship scenario cold in <= 10 s and the static scenario of ``make run`` in <= 5 s on a
+2-core machine.
 """
 import argparse
 import json

@@ -3,9 +3,7 @@ the same load: a git worktree of REV in a temporary folder (its own numba cache,
 first), then PAIRS alternating runs of the same scenario in each tree; prints every wall
 and user time, the medians and the best, and their ratios.
 
-    python -m tools.compare_e2e 48e8b93 [--pairs 7] [--scenario scenarios/paper-3.1-rotating.yaml]
-
-(48e8b93 is the last commit before the streaming dataset writer of issue 12.)
+    python -m tools.compare_e2e REV [--pairs 7] [--scenario scenarios/paper-3.1-rotating.yaml]
 """
 import argparse
 import os

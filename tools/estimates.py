@@ -9,7 +9,7 @@ probed by a fresh process, as the command's own), and prints per case (memory: o
 GNU time reports; a sweep's estimate of all its processes is that times their number) the estimate, the measurement and their ratio
 for memory and time, and the disk estimate against the file written. The estimates are
 upper bounds of a cost model: the check is that each ratio lies within [1/2, 2] (the
-acceptance of issue 21) and memory and disk are not below what was measured. Exits 1
+the band the estimates are held to) and memory and disk are not below what was measured. Exits 1
 otherwise. The machine's speed drifts: read the ratios, not the seconds.
 """
 import argparse

@@ -1,4 +1,4 @@
-"""The reference filter (``rins filter``) against what it must show (issue 12, docs/filter.md).
+"""The reference filter (``rins filter``) against what it must show (docs/filter.md).
 
 1. Static navigation-grade IMU at 30 N, ZUPT + known position, 30 min
    (scenarios/filter-static.yaml) on three tables: none, continuous 5 deg/s and
@@ -139,7 +139,7 @@ def main(argv=None):
     with tempfile.TemporaryDirectory() as folder:
         s_lines, _, _ = static_table(folder)
         c_lines, _, _, _ = car_table(folder, args.seeds)
-    text = "\n".join(["# rins filter: the checks of issue 12", "",
+    text = "\n".join(["# rins filter: its checks (docs/filter.md)", "",
                       "Static navigation-grade IMU, 30 N, ZUPT + known position, 30 min "
                       "(scenarios/filter-static.yaml):", "", *s_lines, "",
                       "Car, tactical MEMS, 1 Hz GNSS with a 60 s outage, 30 min "

@@ -1,4 +1,4 @@
-"""Round trip of a logged trajectory (issue 14, part 1): the truth of a rins scenario
+"""Round trip of a logged trajectory (docs/motion.md): the truth of a rins scenario
 exported to CSV at a log rate, read back as ``trajectory.file``, and the error-free
 navigation of the logged vehicle run on the same turntable.
 

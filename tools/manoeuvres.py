@@ -1,4 +1,4 @@
-"""The manoeuvre segments' figures (issue 14 part 3), read from written datasets.
+"""The manoeuvre segments' figures (docs/motion.md), read from written datasets.
 
     .venv/bin/python -m tools.manoeuvres
 

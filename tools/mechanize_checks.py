@@ -1,4 +1,4 @@
-"""The figures of ``rins mechanize`` (issue 14, part 2):
+"""The figures of ``rins mechanize`` (docs/motion.md):
 
 1. a dataset's own /imu navigated again: /nav, /truth, /error compared bit for bit
    (a static run on the paper's table and the moving ship voyage);

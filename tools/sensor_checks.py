@@ -1,4 +1,4 @@
-"""The acceptance figures of the stochastic IMU model (issue 11), printed.
+"""The figures of the stochastic IMU model (docs/sensors.md), printed.
 
     .venv/bin/python -m tools.sensor_checks [--skip allan,turn_on,rate_terms,rotation]
 

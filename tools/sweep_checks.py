@@ -1,4 +1,4 @@
-"""Acceptance figure of the Monte Carlo sweep (issue 13): the spread over the runs against
+"""The figure of the Monte Carlo sweep (docs/sweep.md): the spread over the runs against
 the linear covariance, written to results/sweep_checks.txt and printed.
 
     .venv/bin/python -m tools.sweep_checks [--runs 200] [--hours 6] [--rate 100] [--workers 2]
