@@ -3,17 +3,21 @@
 A SWEEP.h5 (``rins sweep``) gets the figures of ``rins.sweep.plot`` instead: errors
 against the swept key with Monte Carlo bands, or over time, or histograms.
 
-One page of six panels over time [h], units on every axis:
+One page of six panels over time (in h, or min up to 2 h, or s up to 2 min), units on
+every axis:
 
-1. position error on the ground: north, east and horizontal [m] (nmi on the right);
-2. misalignment phi_E, phi_N [arcsec] (the level errors);
-3. phi_U [arcsec] and the body heading error [arcsec] (they differ off level: both shown,
-   labelled, as docs/conventions.md asks);
+1. position error on the ground: north, east and horizontal [m, or km above 10 km] (nmi
+   on the right);
+2. misalignment phi_E, phi_N (the level errors) [arcsec, arcmin from 1 arcmin, deg from
+   1 deg: the unit that reads the largest value best];
+3. phi_U and the body heading error, in one such unit (they differ off level: both
+   shown, labelled, as docs/conventions.md asks);
 4. velocity error east, north, up [m/s];
 5. height error [m];
 6. the turntable's gimbal angles [deg], modulo 360 (a line broken where it wraps), with
-   each angle's mean rate in the legend; the inner angle only for a two-axis table (an
-   inner angle that moves).
+   the rate in the legend of an angle that turns one way; the inner angle only for a
+   two-axis table (an inner angle that moves); a table that turns more than
+   ``MAX_REVOLUTIONS`` times is drawn over its first revolutions.
 
 The title says what was run (the scenario's name, duration, IMU rate and turntable
 scheme, from the stored scenario); legends sit above their panels, never over the data.
@@ -82,13 +86,70 @@ def _legend(a):
 
 
 def _wrapped_deg(angle, t):
-    """(angle modulo 360 [deg] with NaN where it wraps, so that a line breaks there; its
-    mean rate [deg/s] over ``t`` [s])."""
-    deg = np.degrees(angle)
-    rate = (deg[-1] - deg[0]) / (t[-1] - t[0]) if len(t) > 1 and t[-1] > t[0] else 0.0
-    w = np.mod(deg, 360.0)
+    """(angle modulo 360 [deg] with NaN where it wraps, so that a line breaks there, and
+    the times [s] to go with it)."""
+    w = np.mod(np.degrees(angle), 360.0)
     jumps = np.flatnonzero(np.abs(np.diff(w)) > 180.0)
-    return np.insert(w, jumps + 1, np.nan), np.insert(t, jumps + 1, np.nan), rate
+    return np.insert(w, jumps + 1, np.nan), np.insert(t, jumps + 1, np.nan)
+
+
+#: revolutions of the table above which its panel shows the first ones only (a denser
+#: sawtooth is a solid block)
+MAX_REVOLUTIONS = 40
+
+
+def _angle_panel(a, t, angles):
+    """The turntable panel: each gimbal angle modulo 360 [deg] (the inner one only if it
+    moves), its rate in the legend when it turns one way at a constant mean rate; over
+    the first revolutions when the run has more than ``MAX_REVOLUTIONS``."""
+    travel = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(np.degrees(angles), axis=0)),
+                                              axis=0).max(axis=1)])
+    end = len(t)
+    if travel[-1] > 360.0 * MAX_REVOLUTIONS:
+        end = int(np.searchsorted(travel, 4 * 360.0)) + 1
+    span = t[end - 1] - t[0]
+    scale, unit = (3600.0, "h") if span > 7200 else (60.0, "min") if span > 120 else (1.0, "s")
+    for col, label in ((0, "outer (alpha)"), (1, "inner (beta)")):
+        x = angles[:, col]
+        if col == 1 and not np.any(x != x[0]):
+            continue                    # a single-axis table (or an inner axis at rest)
+        d = np.diff(x)
+        if len(t) > 1 and (np.all(d >= 0) or np.all(d <= 0)) and t[-1] > t[0]:
+            label += f", {np.degrees(x[-1] - x[0]) / (t[-1] - t[0]):.4g} deg/s"
+        w, tw = _wrapped_deg(x[:end], t[:end])
+        a.plot(tw / scale, w, lw=0.9, label=label)
+    a.set_ylim(-5, 365)
+    a.set_yticks([0, 90, 180, 270, 360])
+    a.set_ylabel("turntable angle, modulo 360 [deg]")
+    a.set_xlabel(f"time [{unit}]")
+    if end < len(t):
+        a.set_title(f"the first revolutions of {travel[-1] / 360.0:.0f}", fontsize="small",
+                    loc="right")
+    _legend(a)
+
+
+def _angle_unit(angles):
+    """(radians per unit, unit) that reads ``angles`` [rad] best: arcsec below 1 arcmin
+    of largest magnitude, arcmin below 1 deg, else deg."""
+    top = float(np.nanmax(np.abs(angles), initial=0.0))
+    if top < 60 * ARCSEC_RAD:
+        return ARCSEC_RAD, "arcsec"
+    if top < 3600 * ARCSEC_RAD:
+        return 60 * ARCSEC_RAD, "arcmin"
+    return 3600 * ARCSEC_RAD, "deg"
+
+
+def _fold_offsets(fig):
+    """A y axis's multiplier (matplotlib's '1e-5' drawn at the axis's top, under the
+    legend) moved into its label: '[1e-05 arcsec]'."""
+    fig.canvas.draw()
+    for a in [x for ax in fig.axes for x in (ax, *ax.child_axes)]:
+        off = a.yaxis.get_major_formatter().get_offset()
+        label = a.get_ylabel()
+        if off and label.endswith("]") and "[" in label:
+            head, unit = label[:-1].rsplit("[", 1)
+            a.yaxis.offsetText.set_visible(False)
+            a.set_ylabel(f"{head}[{off.replace(chr(8722), '-')} {unit}]")
 
 
 def _text(name):
@@ -108,26 +169,36 @@ def figure(path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     d = _series(path)
-    t = d["t"] / 3600.0
-    fig, ax = plt.subplots(3, 2, figsize=(12, 10), sharex=True, constrained_layout=True)
+    span = d["t"][-1] - d["t"][0] if len(d["t"]) else 0.0
+    t_scale, t_unit = (3600.0, "h") if span > 7200 else (60.0, "min") if span > 120 else \
+        (1.0, "s")
+    t = d["t"] / t_scale
+    fig, ax = plt.subplots(3, 2, figsize=(12, 10), constrained_layout=True)
+    for a in ax.ravel()[1:5]:
+        a.sharex(ax[0, 0])              # the angle panel keeps its own time axis
     what = f" ({_text(d['what'])})" if d["what"] else ""
     fig.suptitle(f"{_text(d['name'])}{what}: navigation errors (computed minus true)")
     a = ax[0, 0]
+    k, unit = (1e3, "km") if np.nanmax(np.abs(d["horizontal"]), initial=0.0) > 1e4 else \
+        (1.0, "m")
     for key, label in (("north", "north"), ("east", "east"), ("horizontal", "horizontal")):
-        a.plot(t, d[key], label=label)
-    a.set_ylabel("position error [m]")
+        a.plot(t, d[key] / k, label=label)
+    a.set_ylabel(f"position error [{unit}]")
     _legend(a)
-    right = a.secondary_yaxis("right", functions=(lambda m: m / NMI_M, lambda n: n * NMI_M))
+    right = a.secondary_yaxis("right", functions=(lambda x, k=k: x * k / NMI_M,
+                                                  lambda n, k=k: n * NMI_M / k))
     right.set_ylabel("[nmi]")
     a = ax[0, 1]
-    a.plot(t, d["phi"][:, 0] / ARCSEC_RAD, label="phi_E")
-    a.plot(t, d["phi"][:, 1] / ARCSEC_RAD, label="phi_N")
-    a.set_ylabel("level misalignment [arcsec]")
+    k, unit = _angle_unit(d["phi"][:, :2])
+    a.plot(t, d["phi"][:, 0] / k, label="phi_E")
+    a.plot(t, d["phi"][:, 1] / k, label="phi_N")
+    a.set_ylabel(f"level misalignment [{unit}]")
     _legend(a)
     a = ax[1, 0]
-    a.plot(t, d["phi"][:, 2] / ARCSEC_RAD, label="phi_U (azimuth misalignment)")
-    a.plot(t, d["euler"][:, 0] / ARCSEC_RAD, "--", label="body heading error")
-    a.set_ylabel("azimuth / heading error [arcsec]")
+    k, unit = _angle_unit(np.stack([d["phi"][:, 2], d["euler"][:, 0]]))
+    a.plot(t, d["phi"][:, 2] / k, label="phi_U (azimuth misalignment)")
+    a.plot(t, d["euler"][:, 0] / k, "--", label="body heading error")
+    a.set_ylabel(f"azimuth / heading error [{unit}]")
     _legend(a)
     a = ax[1, 1]
     for i, c in enumerate("ENU"):
@@ -135,23 +206,19 @@ def figure(path):
     a.set_ylabel("velocity error [m/s]")
     _legend(a)
     a = ax[2, 0]
-    a.plot(t, d["dh"], color="C4")
-    a.set_ylabel("height error [m]")
-    a = ax[2, 1]
-    inner = d["angles"][:, 1]
-    for col, label in ((0, "outer (alpha)"), (1, "inner (beta)")):
-        if col == 1 and not np.any(inner != inner[0]):
-            continue                    # a single-axis table (or an inner axis at rest)
-        w, tw, rate = _wrapped_deg(d["angles"][:, col], d["t"])
-        a.plot(tw / 3600.0, w, lw=0.8, label=f"{label}, mean rate {rate:.4g} deg/s")
-    a.set_ylim(-5, 365)
-    a.set_yticks([0, 90, 180, 270, 360])
-    a.set_ylabel("turntable angle, modulo 360 [deg]")
-    _legend(a)
-    for a in ax[-1]:
-        a.set_xlabel("time [h]")
+    k, unit = (1e3, "km") if np.nanmax(np.abs(d["dh"]), initial=0.0) > 1e4 else (1.0, "m")
+    a.plot(t, d["dh"] / k, color="C4")
+    a.set_ylabel(f"height error [{unit}]")
+    if not np.any(d["dh"]):
+        a.text(0.5, 0.6, "0: the vertical channel is held\n(navigation.vertical: fixed)",
+               transform=a.transAxes, ha="center", va="center", color="0.4")
+    _angle_panel(ax[2, 1], d["t"], d["angles"])
+    for a in ax.ravel()[:5]:
+        a.set_xlabel(f"time [{t_unit}]")
+        a.yaxis.get_major_formatter().set_useOffset(False)
     for a in ax.ravel():
         a.grid(True, alpha=0.3)
+    _fold_offsets(fig)
     return fig
 
 

@@ -82,7 +82,7 @@ def single_axis(tmp_path_factory):
     from rins.dataset import write_dataset
     from rins.simulation import simulate
     path = tmp_path_factory.mktemp("plot1") / "rot.h5"
-    sc = load_scenario(SCENARIOS / "paper-3.1-rotating.yaml", ["duration=10 min"])
+    sc = load_scenario(SCENARIOS / "paper-3.1-rotating.yaml", ["duration=1 h"])
     write_dataset(path, simulate(sc))
     return path
 
@@ -102,8 +102,12 @@ def test_the_angles_are_wrapped_with_their_rate_and_the_inner_only_for_two_axes(
                 np.nanmax(y) - np.nanmin(y) > 180)
         labels = [t.get_text() for t in a.get_legend().get_texts()]
         if lines == 1:
-            # the paper's table: 5 deg/s about z, counter-clockwise (docs/schemes.md)
-            assert labels == ["outer (alpha), mean rate 5 deg/s"], labels
+            # the paper's table: 5 deg/s about z, counter-clockwise (docs/schemes.md), 50
+            # revolutions in 1 h: the first four drawn, over 4 x 72 s
+            assert labels == ["outer (alpha), 5 deg/s"], labels
+            assert a.get_title(loc="right") == "the first revolutions of 50"
+            x = np.asarray(a.get_lines()[0].get_xdata(), float)
+            assert a.get_xlabel() == "time [min]" and np.nanmax(x) == pytest.approx(4.8, 0.02)
         plt.close(fig)
 
 
@@ -113,9 +117,25 @@ def test_legends_sit_outside_the_data_and_the_title_says_what_was_run(single_axi
     fig = figure(single_axis)
     fig.canvas.draw()
     renderer = fig.canvas.get_renderer()
-    assert "(10 min at 100 Hz, turntable continuous 5 deg/s)" in fig._suptitle.get_text()
+    assert "(1 h at 100 Hz, turntable continuous 5 deg/s)" in fig._suptitle.get_text()
     for a in fig.axes:
         leg = a.get_legend()
         if leg is not None:
             assert leg.get_window_extent(renderer).y0 >= a.get_window_extent(renderer).y1 - 1
+    plt.close(fig)
+
+
+def test_every_axis_says_its_unit_with_any_multiplier_in_its_label(dataset):
+    import matplotlib.pyplot as plt
+    from rins.constants import ARCSEC_RAD
+    from rins.plot import _angle_unit, figure
+    assert _angle_unit([30 * ARCSEC_RAD])[1] == "arcsec"
+    assert _angle_unit([-600 * ARCSEC_RAD])[1] == "arcmin"
+    assert _angle_unit([36000 * ARCSEC_RAD])[1] == "deg"
+    fig = figure(dataset)           # the error-free ship: errors of 1e-5 arcsec and less
+    for a in [x for ax in fig.axes for x in (ax, *ax.child_axes)]:
+        label = a.get_ylabel()
+        assert label.endswith("]") and "[" in label, label
+        assert not (a.yaxis.offsetText.get_visible() and a.yaxis.offsetText.get_text()), label
+    assert any(a.get_ylabel().startswith("level misalignment [1e-") for a in fig.axes)
     plt.close(fig)
