@@ -65,6 +65,12 @@ def main(args):
               f"{np.degrees(e['phi'][-1, 2]) * 60:.4g} arcmin (1-sigma "
               f"{np.degrees(s['phi'][-1, 2]) * 60:.4g} arcmin)")
         print(f"  mean NEES {np.mean(result.nees[1:]):.3g} ({result.dof} states)")
+        for sensor, rec in result.innovation.items():
+            if rec["nis"].shape[0]:
+                # per scalar: a consistent filter gives 1
+                print(f"  {sensor}: mean NIS per scalar update "
+                      f"{rec['nis'].sum() / rec['dof'].sum():.3g} over "
+                      f"{rec['nis'].shape[0]} epochs")
         print(f"wrote {out}")
     return base.EXIT_OK
 

@@ -77,7 +77,14 @@ class FilterResult:
     dh [m], gyro_bias, accel_bias (N, 3) [rad/s, m/s^2]; estimate: gyro_bias, accel_bias
     (N, 3) total bias estimates, IMU frame; sigma and estimate also hold baro_bias [m] and
     odometer_scale_factor [-] (N,) when those streams are fused; nees (N,) of the navigation states (``dof``
-    of them); aiding: the streams used; updates: scalar updates per stream."""
+    of them); aiding: the streams used; updates: scalar updates per stream.
+    sigma also holds north, east, up [m]: the position sigmas on the axes of /error.
+    innovation: per stream fused, {t [s], nu, S, component} of every scalar update (the
+    innovation, its predicted variance, the measurement row of its epoch: e.g. GNSS
+    position E, N, U then velocity E, N, U; units of the row, m or m/s) and {epoch_t [s],
+    nis, dof} of every epoch (the normalised innovation squared of the epoch's rows, which
+    the sequential scalar updates give as the sum of nu^2 / S); aiding_streams: every
+    stream of the input file ({sensor: block}), copied into ESTIMATE.h5."""
     scenario: object
     t: np.ndarray
     truth: dict
@@ -90,6 +97,8 @@ class FilterResult:
     aiding: tuple
     updates: dict = field(default_factory=dict)
     state_names: tuple = ()
+    innovation: dict = field(default_factory=dict)
+    aiding_streams: dict = field(default_factory=dict)
 
 
 def _read_dataset(path, aiding):
@@ -124,7 +133,7 @@ def _read_dataset(path, aiding):
                 raise DatasetFormatError(f"'{path}': no /aiding/{s} stream (the file has: "
                                          f"{', '.join(have) or 'none'})")
         streams = {}
-        for s in aiding:
+        for s in have:                  # every stream: those not fused are copied only
             g = f"/aiding/{s}"
             n = h.dataset(g + "/t", "f8", (None,)).shape[0]
             if n > n_imu:
@@ -225,7 +234,8 @@ def run_filter(path, aiding=None, options=None, progress=False, protect=None):
     opts = options or FilterOptions()
     protect = protect or nullcontext
     with protect():
-        f, sc, truth_d, aiding, streams = _read_dataset(path, aiding)
+        f, sc, truth_d, aiding, every = _read_dataset(path, aiding)
+    streams = {s: every[s] for s in aiding}
     try:
         check_streams(streams, sc.dt, sc.duration, path)
     except BaseException:
@@ -233,8 +243,10 @@ def run_filter(path, aiding=None, options=None, progress=False, protect=None):
         raise
     try:
         with threadpool_limits(1, user_api="blas"):   # small matrices: threads cost 100x
-            return _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter,
-                        protect)
+            result = _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter,
+                          protect)
+        result.aiding_streams = {s: block for s, (block, _) in every.items()}
+        return result
     finally:
         with protect():
             f.close()
@@ -312,6 +324,8 @@ def _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter, protect)
     sig[0] = np.sqrt(np.diag(kf.P))
     var_g[0], var_a[0] = np.diag(S_g @ kf.P @ S_g.T), np.diag(S_a @ kf.P @ S_a.T)
     updates = {s: 0 for s in aiding}
+    # per stream: the scalar updates (t, nu, S, row of the epoch), the epochs' NIS
+    innov = {s: ([], [], [], [], [], [], []) for s in aiding}
     out_buf = np.empty((1, STATE_SIZE))
     big_every = nsub * (1 << 40)          # the kernels write no rows: the state is read
     k_prev = 0
@@ -367,8 +381,20 @@ def _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter, protect)
                                              sensor_hat["odometer_scale_factor"])
                 else:
                     rws = meas.ROWS[sname](fix, block, i, cfg, n, vertical=free)
-                for z, H, r in rws:
+                t_i, nis = float(block["t"][i]), 0.0
+                rec = innov[sname]
+                for c, (z, H, r) in enumerate(rws):
                     kf.update(np.array([[z]]), R=np.array([[r]]), H=H[None, :])
+                    nu, S = float(kf.y[0, 0]), float(kf.S[0, 0])
+                    rec[0].append(t_i)
+                    rec[1].append(nu)
+                    rec[2].append(S)
+                    rec[3].append(c)
+                    nis += nu * nu / S
+                if rws:
+                    rec[4].append(t_i)
+                    rec[5].append(nis)
+                    rec[6].append(len(rws))
                 updates[sname] += len(rws)
         # 4. feedback and reset
         x = kf.x[:, 0]
@@ -395,8 +421,14 @@ def _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter, protect)
         bar.update(int(k - k_prev))
         k_prev = k
     bar.close()
-    return _result(sc, truth_d, q_b_n_true, rows, sig, P_nav, est_g, est_a, var_g, var_a,
-                   earth, ref, aiding, updates, model, extra, est_sensor, free)
+    result = _result(sc, truth_d, q_b_n_true, rows, sig, P_nav, est_g, est_a, var_g, var_a,
+                     earth, ref, aiding, updates, model, extra, est_sensor, free)
+    result.innovation = {s: {"t": np.array(r[0]), "nu": np.array(r[1]), "S": np.array(r[2]),
+                             "component": np.array(r[3], dtype=float),
+                             "epoch_t": np.array(r[4]), "nis": np.array(r[5]),
+                             "dof": np.array(r[6], dtype=float)}
+                         for s, r in innov.items()}
+    return result
 
 
 def _selector(n, base, blocks):
@@ -491,6 +523,12 @@ def _result(sc, truth_d, q_b_n_true, rows, sig, P_nav, est_g, est_a, var_g, var_
     sigma = {"phi": sig[:, 0:3], "dv": sig[:, 3:6], "dlat": sig[:, 6], "dlon": sig[:, 7],
              "dh": sig[:, 8], "gyro_bias": np.sqrt(np.maximum(var_g, 0.0)),
              "accel_bias": np.sqrt(np.maximum(var_a, 0.0))}
+    # the position sigmas on /error's axes, through the same radii as its north and east
+    lat = truth_d["lat"]
+    r_m, r_n = _earth.radii_array(earth, np.sin(lat))
+    sigma["north"] = sig[:, 6] * (r_m + truth_d["h"])
+    sigma["east"] = sig[:, 7] * (r_n + truth_d["h"]) * np.cos(lat)
+    sigma["up"] = sig[:, 8]
     names = model.names + tuple(extra)
     estimate = {"gyro_bias": est_g, "accel_bias": est_a, **est_sensor}
     for name, i in extra.items():

@@ -4,12 +4,17 @@ truth), and beside them
 
 * ``/sigma``: the filter's 1-sigma of ``phi`` (N, 3) [rad ENU], ``dv`` (N, 3) [m/s],
   ``dlat``, ``dlon`` [rad], ``dh`` [m], ``gyro_bias`` (N, 3) [rad/s], ``accel_bias`` (N, 3)
-  [m/s^2] (IMU frame);
+  [m/s^2] (IMU frame), and ``north``, ``east``, ``up`` [m] on the axes of ``/error``;
 * ``/estimate``: ``gyro_bias``, ``accel_bias`` (N, 3), the total bias estimates, IMU frame;
   ``baro_bias`` [m], ``odometer_scale_factor`` [-] (N,) when those streams are fused (and
   their 1-sigma under ``/sigma``);
 * ``/nees``: ``nees`` (N,), the normalised estimation error squared of the navigation
-  states (attribute ``dof``: 9, or 7 with a held vertical channel).
+  states (attribute ``dof``: 9, or 7 with a held vertical channel);
+* ``/innovation/<sensor>``: ``t``, ``nu``, ``S``, ``component`` of every scalar update of
+  the stream (its time, innovation, predicted variance and row within the epoch), and
+  ``/innovation/<sensor>/epoch``: ``t``, ``nis``, ``dof`` of every epoch;
+* ``/aiding``: the input's aiding streams, copied, so that outages and epochs are in the
+  same file as the estimate.
 
 Written atomically (temp then rename) with the same no-overwrite rule as ``rins run``.
 """
@@ -27,6 +32,23 @@ _SIGMA_META = {
     "gyro_bias": (("rad/s", "s", "filter 1-sigma of the gyro bias estimate x, y, z"), "xyz"),
     "accel_bias": (("m/s^2", "s", "filter 1-sigma of the accelerometer bias estimate x, y, z"),
                    "xyz"),
+    "north": (("m", "-", "filter 1-sigma of the north position error (/error/north's axis)"),
+              None),
+    "east": (("m", "-", "filter 1-sigma of the east position error (/error/east's axis)"),
+             None),
+    "up": (("m", "-", "filter 1-sigma of the height error (/error/dh's axis)"), None),
+}
+_INNOVATION_META = {
+    "nu": ("units of the row", "-", "innovation z - H x of the scalar update (position "
+           "rows [m], velocity rows [m/s], ...)"),
+    "S": ("units of the row^2", "-", "predicted variance of the innovation, H P H' + R"),
+    "component": ("1", "-", "the measurement row within its epoch (0, 1, ...: GNSS "
+                  "position E, N, U, then velocity E, N, U)"),
+}
+_EPOCH_META = {
+    "nis": ("1", "-", "normalised innovation squared of the epoch: sum of nu^2 / S of its "
+            "scalar updates"),
+    "dof": ("1", "-", "scalar updates of the epoch (the NIS's degrees of freedom)"),
 }
 _SENSOR_META = {
     "baro_bias": ("m", "-", "baro bias"),
@@ -43,11 +65,24 @@ _ESTIMATE_META = {
 def write_estimate(path, result, *, force=False, before_commit=None, dataset=""):
     """Write a ``rins.filter.FilterResult`` atomically to ``path``."""
     from ..simulation import OutputBlock
-    sc = replace(result.scenario, aiding=None)    # the streams stay in the input file
+    sc = result.scenario
+    if not result.aiding_streams:       # a result made without the input's streams
+        sc = replace(sc, aiding=None)
     w = DatasetWriter(path, sc, force=force, memory=True)
     w.before_commit = before_commit
     with w:
         w.sink(OutputBlock(0, result.t, result.truth, result.nav, result.error))
+        if sc.aiding is not None:
+            for sensor in sc.aiding.sensors:
+                block = result.aiding_streams.get(sensor)
+                if block is not None:
+                    w.aiding_sink(sensor, block)
+        for sensor, rec in result.innovation.items():
+            if rec["t"].shape[0]:
+                w.add_group(f"innovation/{sensor}", rec["t"], {
+                    k: (rec[k], m, None) for k, m in _INNOVATION_META.items()})
+                w.add_group(f"innovation/{sensor}/epoch", rec["epoch_t"], {
+                    k: (rec[k], m, None) for k, m in _EPOCH_META.items()})
         sensor = [k for k in _SENSOR_META if k in result.estimate]
         w.add_group("sigma", result.t, {
             **{k: (result.sigma[k], m, d) for k, (m, d) in _SIGMA_META.items()},

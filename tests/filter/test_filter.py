@@ -129,6 +129,19 @@ def test_car_nees_and_the_outage(tmp_path):
         sig_h = np.hypot(r.sigma["dlat"][m] * north_m, r.sigma["dlon"][m] * east_m)
         assert np.all(r.error["horizontal"][m] <= 3 * sig_h)
         assert r.error["horizontal"][m].max() > 1.0      # the outage is felt
+        # the innovations of a consistent filter: nu^2 / S averages 1 per scalar update
+        g = r.innovation["gnss"]
+        assert g["t"].shape[0] == r.updates["gnss"] == g["dof"].sum()
+        assert 0.9 < g["nis"].sum() / g["dof"].sum() < 1.1
+        assert np.allclose(np.bincount(g["component"].astype(int)), g["epoch_t"].shape[0])
+        # the metre sigmas on /error's axes, by the WGS-84 radii written out here
+        a, e2 = 6378137.0, 6.69437999014e-3
+        lat, h = r.truth["lat"], r.truth["h"]
+        w = 1 - e2 * np.sin(lat) ** 2
+        np.testing.assert_allclose(r.sigma["north"], r.sigma["dlat"] * (a * (1 - e2) / w ** 1.5
+                                                                         + h), rtol=1e-12)
+        np.testing.assert_allclose(r.sigma["east"], r.sigma["dlon"] * (a / w ** 0.5 + h)
+                                   * np.cos(lat), rtol=1e-12)
     avg = np.mean(nees, axis=0)
     lo, hi = chi2.ppf([0.025, 0.975], seeds * 9) / seeds
     inside = np.mean((avg >= lo) & (avg <= hi))
@@ -152,6 +165,19 @@ def test_estimate_file_layout_and_xarray(static_runs, tmp_path):
             for n in names:
                 assert f[g][n].shape[0] == r.t.shape[0]
                 assert "units" in f[g][n].attrs
+    with h5py.File(out, "r") as f, h5py.File(path, "r") as src:
+        # the input's streams copied, bit for bit; the innovations of every stream fused
+        for sensor in src["aiding"]:
+            for k in src["aiding"][sensor]:
+                assert f["aiding"][sensor][k][()].tobytes() == \
+                    src["aiding"][sensor][k][()].tobytes()
+        for sensor in r.aiding:
+            inn, ep = f["innovation"][sensor], f["innovation"][sensor]["epoch"]
+            assert inn["nu"].shape == inn["S"].shape == inn["t"].shape
+            assert ep["nis"].shape == ep["t"].shape and (inn["S"][()] > 0).all()
+        assert f["sigma"]["north"].attrs["units"] == "m"
+    import rins
+    assert set(rins.read_dataset(out)["innovation"]) == set(r.aiding)
     for g in ("error", "sigma", "estimate", "nees", "truth", "nav"):
         ds = xr.open_dataset(out, engine="h5netcdf", group=g)
         assert "t" in ds.coords and ds.sizes["t"] == r.t.shape[0]
