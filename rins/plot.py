@@ -1,7 +1,9 @@
 """The figures a navigation engineer looks at first, from a rins dataset (``rins plot``).
 
 A SWEEP.h5 (``rins sweep``) gets the figures of ``rins.sweep.plot`` instead: errors
-against the swept key with Monte Carlo bands, or over time, or histograms.
+against the swept key with Monte Carlo bands, or over time, or histograms; an
+ESTIMATE.h5 (``rins filter``) those of ``rins.filter.plot``: the errors with the filter's
+sigma, NEES, NIS and the bias estimates.
 
 One page of six panels over time (in h, or min up to 2 h, or s up to 2 min), units on
 every axis:
@@ -33,7 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .constants import ARCSEC_RAD, NMI_M
+from .axes import angle_unit, fold_offsets, plain_text
+from .constants import NMI_M
 
 SUFFIXES = (".png", ".pdf", ".svg", ".html")
 
@@ -128,35 +131,6 @@ def _angle_panel(a, t, angles):
     _legend(a)
 
 
-def _angle_unit(angles):
-    """(radians per unit, unit) that reads ``angles`` [rad] best: arcsec below 1 arcmin
-    of largest magnitude, arcmin below 1 deg, else deg."""
-    top = float(np.nanmax(np.abs(angles), initial=0.0))
-    if top < 60 * ARCSEC_RAD:
-        return ARCSEC_RAD, "arcsec"
-    if top < 3600 * ARCSEC_RAD:
-        return 60 * ARCSEC_RAD, "arcmin"
-    return 3600 * ARCSEC_RAD, "deg"
-
-
-def _fold_offsets(fig):
-    """A y axis's multiplier (matplotlib's '1e-5' drawn at the axis's top, under the
-    legend) moved into its label: '[1e-05 arcsec]'."""
-    fig.canvas.draw()
-    for a in [x for ax in fig.axes for x in (ax, *ax.child_axes)]:
-        off = a.yaxis.get_major_formatter().get_offset()
-        label = a.get_ylabel()
-        if off and label.endswith("]") and "[" in label:
-            head, unit = label[:-1].rsplit("[", 1)
-            a.yaxis.offsetText.set_visible(False)
-            a.set_ylabel(f"{head}[{off.replace(chr(8722), '-')} {unit}]")
-
-
-def _text(name):
-    """A name as plain text in a figure: '$' would start a mathtext formula (and fail on
-    a bad one, with an empty message)."""
-    return name.replace("$", r"\$")
-
 
 def figure(path):
     """The matplotlib Figure of dataset ``path`` (module docstring), or of a SWEEP.h5
@@ -165,6 +139,12 @@ def figure(path):
     if is_sweep_file(path):
         from .sweep.plot import figure as sweep_figure
         return sweep_figure(path)
+    from .filter import plot as estimate_plot
+    from .io.hdf5 import open_hdf5
+    with open_hdf5(path) as h:
+        estimate = estimate_plot.is_estimate(h)
+    if estimate:
+        return estimate_plot.figure(path)
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -176,8 +156,8 @@ def figure(path):
     fig, ax = plt.subplots(3, 2, figsize=(12, 10), constrained_layout=True)
     for a in ax.ravel()[1:5]:
         a.sharex(ax[0, 0])              # the angle panel keeps its own time axis
-    what = f" ({_text(d['what'])})" if d["what"] else ""
-    fig.suptitle(f"{_text(d['name'])}{what}: navigation errors (computed minus true)")
+    what = f" ({plain_text(d['what'])})" if d["what"] else ""
+    fig.suptitle(f"{plain_text(d['name'])}{what}: navigation errors (computed minus true)")
     a = ax[0, 0]
     k, unit = (1e3, "km") if np.nanmax(np.abs(d["horizontal"]), initial=0.0) > 1e4 else \
         (1.0, "m")
@@ -189,13 +169,13 @@ def figure(path):
                                                   lambda n, k=k: n * NMI_M / k))
     right.set_ylabel("[nmi]")
     a = ax[0, 1]
-    k, unit = _angle_unit(d["phi"][:, :2])
+    k, unit = angle_unit(d["phi"][:, :2])
     a.plot(t, d["phi"][:, 0] / k, label="phi_E")
     a.plot(t, d["phi"][:, 1] / k, label="phi_N")
     a.set_ylabel(f"level misalignment [{unit}]")
     _legend(a)
     a = ax[1, 0]
-    k, unit = _angle_unit(np.stack([d["phi"][:, 2], d["euler"][:, 0]]))
+    k, unit = angle_unit(np.stack([d["phi"][:, 2], d["euler"][:, 0]]))
     a.plot(t, d["phi"][:, 2] / k, label="phi_U (azimuth misalignment)")
     a.plot(t, d["euler"][:, 0] / k, "--", label="body heading error")
     a.set_ylabel(f"azimuth / heading error [{unit}]")
@@ -218,7 +198,7 @@ def figure(path):
         a.yaxis.get_major_formatter().set_useOffset(False)
     for a in ax.ravel():
         a.grid(True, alpha=0.3)
-    _fold_offsets(fig)
+    fold_offsets(fig)
     return fig
 
 

@@ -128,7 +128,8 @@ def test_legends_sit_outside_the_data_and_the_title_says_what_was_run(single_axi
 def test_every_axis_says_its_unit_with_any_multiplier_in_its_label(dataset):
     import matplotlib.pyplot as plt
     from rins.constants import ARCSEC_RAD
-    from rins.plot import _angle_unit, figure
+    from rins.axes import angle_unit as _angle_unit
+    from rins.plot import figure
     assert _angle_unit([30 * ARCSEC_RAD])[1] == "arcsec"
     assert _angle_unit([-600 * ARCSEC_RAD])[1] == "arcmin"
     assert _angle_unit([36000 * ARCSEC_RAD])[1] == "deg"

@@ -8,6 +8,11 @@ defaults, is ``SCHEMA`` below and docs/scenario.md.
 ``Scenario.text`` is the effective scenario (user values after overrides, defaults filled
 in, written as the user wrote them, with units) dumped as YAML: it is stored with the
 results, and ``parse_scenario(sc.text) == sc``.
+
+One module of some 530 lines on purpose: the reader, the overrides and the checks that
+span several sections (the turntable against the IMU rate, the trajectory against the
+site, the aiding against the navigation) all go through one reader state, which records
+the effective text as it checks.
 """
 import copy
 import math

@@ -341,3 +341,32 @@ def test_every_stream_with_its_own_errors_stays_consistent(tmp_path):
     with h5py.File(out, "r") as f:
         assert f["estimate"]["baro_bias"].attrs["units"] == "m"
         assert f["sigma"]["odometer_scale_factor"].shape == r.t.shape
+
+
+def test_the_estimate_figure_draws_sigma_nees_nis_biases_and_the_outage(tmp_path):
+    import matplotlib.pyplot as plt
+    from rins.filter.plot import outages
+    from rins.plot import figure
+    sc = load_scenario(SCENARIOS / "filter-car.yaml", ["duration=20 min"])
+    path = _dataset(sc, tmp_path / "car.h5")
+    out = tmp_path / "est.h5"
+    assert main(["filter", str(path), "-o", str(out), "-q"]) == 0
+    with h5py.File(out, "r") as f:
+        # the scenario's outage, 900-960 s, from the epochs alone (1 Hz: within a second)
+        (start, end), = outages(f["aiding/gnss/t"][()])
+    assert abs(start - 900) <= 1 and abs(end - 960) <= 1
+    fig = figure(out)
+    assert len(fig.axes) == 10
+    by_label = {a.get_ylabel(): a for a in fig.axes}
+    nees = by_label["NEES [1]"]
+    (band,) = [p for p in nees.patches if p.get_facecolor()[:3] != (0.5, 0.5, 0.5)]
+    y0, y1 = band.get_y(), band.get_y() + band.get_height()
+    np.testing.assert_allclose((y0, y1), chi2.ppf([0.025, 0.975], 9), rtol=1e-12)
+    north = by_label["north position error [m]"]
+    spans = [p for p in north.patches if p.get_facecolor()[:3] == (0.5, 0.5, 0.5)]
+    assert len(spans) == 1 and abs(spans[0].get_x() - 15.0) < 0.05    # minutes
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    for a in fig.axes:
+        assert a.get_legend().get_window_extent(r).y0 >= a.get_window_extent(r).y1 - 1
+    plt.close(fig)
