@@ -28,6 +28,10 @@ the middle of the step.
 Left out (docs/dataset.md lists them): encoder errors (the turntable attitude is the
 commanded one), the GNSS lever arm's sensitivity to phi, scale-factor and g-sensitivity
 states (``ErrorStateModel`` has scale-factor states; the filter does not switch them on).
+
+One module of some 540 lines on purpose: the reading of the dataset, the loop of stops
+(mechanize, predict, update, feed back) and the assembly of the result share the state
+of one run, which the loop holds in local arrays for speed.
 """
 from dataclasses import dataclass, field
 
