@@ -1,4 +1,5 @@
-"""``rins filter DATASET.h5 [-o ESTIMATE.h5] [--aiding gnss,zupt,...] [--force] [-q]``: the
+"""``rins filter DATASET.h5 [-o ESTIMATE.h5] [--aiding gnss,zupt,...] [--states NAMES]
+[--force] [-q]``: the
 closed-loop Kalman filter of a dataset's IMU and aiding streams (``rins.filter.run_filter``,
 docs/filter.md).
 
@@ -18,6 +19,9 @@ def add_arguments(p):
     p.add_argument("--aiding", default=None, metavar="NAMES",
                    help="comma-separated streams to fuse: gnss, baro, odometer, zupt, "
                         "position (default: every stream in the file)")
+    p.add_argument("--states", default="", metavar="NAMES",
+                   help="further error states, comma-separated: scale_factor (both), "
+                        "gyro_scale_factor, accel_scale_factor (default: none)")
 
 
 def main(args):
@@ -36,12 +40,18 @@ def main(args):
         aiding = [s.strip() for s in args.aiding.split(",") if s.strip()]
         if not aiding:
             return base.fail(f"--aiding: got '{args.aiding}', expected names such as gnss,zupt")
+    from ..filter.kalman import FilterOptions, parse_states
+    try:
+        states = parse_states(w.strip() for w in args.states.split(",") if w.strip())
+    except ValueError as e:
+        return base.fail(str(e))
     est = _estimate(src)
     if est is not None:
         base.check_budget(est, out, args, "filter a shorter dataset")
     guard = args.guard
     try:
-        result = run_filter(src, aiding, progress=not args.quiet, protect=guard.protected)
+        result = run_filter(src, aiding, FilterOptions(states=states),
+                            progress=not args.quiet, protect=guard.protected)
     except (DatasetFormatError, OSError) as e:
         msg = str(e) if isinstance(e, DatasetFormatError) else \
             f"dataset '{src}': cannot read it ({e.strerror or e})"
@@ -65,6 +75,9 @@ def main(args):
               f"{np.degrees(e['phi'][-1, 2]) * 60:.4g} arcmin (1-sigma "
               f"{np.degrees(s['phi'][-1, 2]) * 60:.4g} arcmin)")
         print(f"  mean NEES {np.mean(result.nees[1:]):.3g} ({result.dof} states)")
+        learned = result.learned()
+        print("  sigma below half its prior: " + (", ".join(f"{k} {a}" for k, a in learned)
+                                                  or "no sensor error state"))
         for sensor, rec in result.innovation.items():
             if rec["nis"].shape[0]:
                 # per scalar: a consistent filter gives 1

@@ -33,7 +33,7 @@ One module of some 540 lines on purpose: the reading of the dataset, the loop of
 (mechanize, predict, update, feed back) and the assembly of the result share the state
 of one run, which the loop holds in local arrays for speed.
 """
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -62,7 +62,9 @@ class FilterOptions:
     and the scenario's value: attitude (E, N, U) [rad] vs |navigation.initial_errors|;
     velocity [m/s], position [m] likewise; gyro and accelerometer bias vs sqrt(bias^2 +
     turn_on_bias^2) of the IMU block; the baro bias [m] and odometer scale factor [-] vs
-    the stream's attributes. max_step [s]: the longest covariance step."""
+    the stream's attributes. max_step [s]: the longest covariance step. states: further
+    error states switched on (``STATES``: the gyro and accelerometer scale factors), their
+    1-sigma prior the larger of ``scale_factor`` [-] and the scenario's |scale factor|."""
     attitude: tuple = (20 * ARCSEC_RAD, 20 * ARCSEC_RAD, 0.5 * DEG_RAD)
     velocity: float = 0.01
     position: float = 0.1
@@ -72,6 +74,34 @@ class FilterOptions:
     odometer_scale_factor: float = 1e-3
     max_step: float = 1.0
     markov: bool = True
+    states: tuple = ()
+    scale_factor: float = 1e-5
+
+
+#: the further error states ``FilterOptions.states`` (``rins filter --states``) switches
+#: on; ``scale_factor`` is both
+STATES = ("gyro_scale_factor", "accel_scale_factor")
+#: error terms rins simulates that the filter's error-state model does not hold
+NOT_MODELLED = ("gyro_misalignment", "accel_misalignment", "misalignment", "g_sensitivity")
+
+
+def parse_states(names):
+    """The tuple of ``STATES`` that ``names`` (an iterable of words) asks for; ValueError
+    (one line) for a word that is not one of them."""
+    out = []
+    for w in names:
+        if w == "scale_factor":
+            out += list(STATES)
+        elif w in STATES:
+            out.append(w)
+        elif w in NOT_MODELLED:
+            raise ValueError(f"--states: '{w}' is simulated but not a state of the filter's "
+                             f"error-state model (rins.theory.error_state); it has "
+                             f"{', '.join(('scale_factor',) + STATES)}")
+        else:
+            raise ValueError(f"--states: got '{w}', expected names from "
+                             f"{', '.join(('scale_factor',) + STATES)}")
+    return tuple(dict.fromkeys(out))
 
 
 @dataclass
@@ -103,6 +133,13 @@ class FilterResult:
     state_names: tuple = ()
     innovation: dict = field(default_factory=dict)
     aiding_streams: dict = field(default_factory=dict)
+    prior: dict = field(default_factory=dict)
+
+    def learned(self):
+        """[(state, axis)] of the sensor error states whose 1-sigma fell below half their
+        prior by the end: the states the run made observable."""
+        return [(k, "xyz"[i]) for k, s0 in self.prior.items()
+                for i in range(3) if self.sigma[k][-1, i] < 0.5 * s0[i]]
 
 
 def _read_dataset(path, aiding):
@@ -171,6 +208,8 @@ def _model(sc, aiding, opts):
     bias, a random walk; the odometer scale factor, a constant): (model, n, {state name:
     index})."""
     model = ErrorStateModel.from_scenario(sc, markov=opts.markov)
+    model = replace(model, gyro_scale_factor="gyro_scale_factor" in opts.states,
+                    accel_scale_factor="accel_scale_factor" in opts.states)
     extra = {}
     for name, (sensor, _, _) in SENSOR_STATES.items():
         if sensor in aiding:
@@ -190,6 +229,11 @@ def _prior(sc, model, n, extra, streams, opts, fix_p):
     P[:model.n, :model.n] = model.P0(att, vel, pos, bg, ba, p=fix_p)
     if sc.navigation.vertical == "fixed":
         P[5, 5] = P[8, 8] = 0.0
+    for name, sl in model.blocks:
+        if name.endswith("_scale_factor"):
+            block = g if name.startswith("gyro") else a
+            P[sl, sl] = np.diag(np.maximum(opts.scale_factor,
+                                           np.abs(block.scale_factor)) ** 2)
     for name, i in extra.items():
         sensor, prior, _ = SENSOR_STATES[name]
         floor = opts.baro_bias if sensor == "baro" else opts.odometer_scale_factor
@@ -228,7 +272,8 @@ class _ImuReader:
 def run_filter(path, aiding=None, options=None, progress=False, protect=None):
     """Filter the rins dataset at ``path`` (format 2 with /imu and /aiding); aiding: the
     stream names to fuse (default: all in the file). Returns a ``FilterResult`` at the
-    dataset's output rate. Raises DatasetFormatError (one line) for a file it cannot read.
+    dataset's output rate. Raises DatasetFormatError (one line) for a file it cannot read,
+    ValueError (one line) for ``options.states`` it does not have (``parse_states``).
     protect: a context-manager factory wrapped around every HDF5 call (``rins filter``
     passes its signal guard's ``protected``, so that a signal ends the run between reads).
     """
@@ -236,6 +281,7 @@ def run_filter(path, aiding=None, options=None, progress=False, protect=None):
     from filterpy.kalman import KalmanFilter
     from threadpoolctl import threadpool_limits
     opts = options or FilterOptions()
+    opts = replace(opts, states=parse_states(opts.states))
     protect = protect or nullcontext
     with protect():
         f, sc, truth_d, aiding, every = _read_dataset(path, aiding)
@@ -298,6 +344,11 @@ def _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter, protect)
     Q = model.Q()
     b_g, b_a = np.zeros(3), np.zeros(3)
     markov_hat = {s.start: np.zeros(3) for s in gyro_blocks + accel_blocks}
+    # the scale-factor states' estimates, fed back as (measured - bias) / (1 + sf)
+    sf_blocks = {name: sl for name, sl in model.blocks if name.endswith("_scale_factor")}
+    sf_hat = {name: np.zeros(3) for name in sf_blocks}
+    est_sf = {name: np.zeros((sc.n_out, 3)) for name in sf_blocks}
+    var_sf = {name: np.zeros((sc.n_out, 3)) for name in sf_blocks}
     # the sensor states' estimates (fed back like the IMU biases) and random walks
     sensor_hat = {name: 0.0 for name in extra}
     sensor_q = {name: float(streams[SENSOR_STATES[name][0]][1][SENSOR_STATES[name][2]]) ** 2
@@ -327,6 +378,8 @@ def _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter, protect)
     rows[0] = state
     sig[0] = np.sqrt(np.diag(kf.P))
     var_g[0], var_a[0] = np.diag(S_g @ kf.P @ S_g.T), np.diag(S_a @ kf.P @ S_a.T)
+    for name, sl in sf_blocks.items():
+        var_sf[name][0] = np.diag(kf.P)[sl]
     updates = {s: 0 for s in aiding}
     # per stream: the scalar updates (t, nu, S, row of the epoch), the epochs' NIS
     innov = {s: ([], [], [], [], [], [], []) for s in aiding}
@@ -343,6 +396,10 @@ def _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter, protect)
         ba_tot = b_a + sum((markov_hat[s.start] for s in accel_blocks), np.zeros(3))
         th -= bg_tot * dt
         dv -= ba_tot * dt
+        if "gyro_scale_factor" in sf_hat:
+            th /= 1.0 + sf_hat["gyro_scale_factor"]
+        if "accel_scale_factor" in sf_hat:
+            dv /= 1.0 + sf_hat["accel_scale_factor"]
         v_before = state[4:7].copy()
         q_before = state[0:4].copy()
         if general:
@@ -355,6 +412,9 @@ def _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter, protect)
         # 2. the covariance over the step
         C_mid = _mid_dcm(q_before, state[0:4])
         p = _point(state, ref, earth, (state[4:7] - v_before) / T, C_mid)
+        if sf_blocks:
+            # the IMU's mean rate and specific force over the step, for the scale factors
+            p = replace(p, omega_is_s=th.sum(axis=0) / T, f_s=dv.sum(axis=0) / T)
         F = np.zeros((n, n))
         F[:model.n, :model.n] = model.F(p)
         G = model.G(p)
@@ -410,6 +470,8 @@ def _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter, protect)
                 markov_hat[s] += x[s:s + 3]
             for name, i in extra.items():
                 sensor_hat[name] += x[i]
+            for name, sl in sf_blocks.items():
+                sf_hat[name] += x[sl]
             kf.x = np.zeros((n, 1))
         if k % every == 0:
             j = k // every
@@ -421,12 +483,20 @@ def _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter, protect)
             est_a[j] = b_a + sum((markov_hat[s.start] for s in accel_blocks), np.zeros(3))
             var_g[j] = np.diag(S_g @ kf.P @ S_g.T)
             var_a[j] = np.diag(S_a @ kf.P @ S_a.T)
+            for name, sl in sf_blocks.items():
+                est_sf[name][j] = sf_hat[name]
+                var_sf[name][j] = np.diag(kf.P)[sl]
             P_nav[j] = kf.P[:9, :9]
         bar.update(int(k - k_prev))
         k_prev = k
     bar.close()
     result = _result(sc, truth_d, q_b_n_true, rows, sig, P_nav, est_g, est_a, var_g, var_a,
                      earth, ref, aiding, updates, model, extra, est_sensor, free)
+    for name in sf_blocks:
+        result.estimate[name] = est_sf[name]
+        result.sigma[name] = np.sqrt(np.maximum(var_sf[name], 0.0))
+    result.prior = {k: v[0].copy() for k, v in result.sigma.items()
+                    if k in ("gyro_bias", "accel_bias", *sf_blocks)}
     result.innovation = {s: {"t": np.array(r[0]), "nu": np.array(r[1]), "S": np.array(r[2]),
                              "component": np.array(r[3], dtype=float),
                              "epoch_t": np.array(r[4]), "nis": np.array(r[5]),

@@ -6,6 +6,7 @@ truth), and beside them
   ``dlat``, ``dlon`` [rad], ``dh`` [m], ``gyro_bias`` (N, 3) [rad/s], ``accel_bias`` (N, 3)
   [m/s^2] (IMU frame), and ``north``, ``east``, ``up`` [m] on the axes of ``/error``;
 * ``/estimate``: ``gyro_bias``, ``accel_bias`` (N, 3), the total bias estimates, IMU frame;
+  ``gyro_scale_factor``, ``accel_scale_factor`` (N, 3) [-] with ``--states scale_factor``;
   ``baro_bias`` [m], ``odometer_scale_factor`` [-] (N,) when those streams are fused (and
   their 1-sigma under ``/sigma``);
 * ``/nees``: ``nees`` (N,), the normalised estimation error squared of the navigation
@@ -50,6 +51,10 @@ _EPOCH_META = {
             "scalar updates"),
     "dof": ("1", "-", "scalar updates of the epoch (the NIS's degrees of freedom)"),
 }
+_SCALE_FACTOR_META = {
+    "gyro_scale_factor": ("1", "s", "gyro scale-factor error x, y, z"),
+    "accel_scale_factor": ("1", "s", "accelerometer scale-factor error x, y, z"),
+}
 _SENSOR_META = {
     "baro_bias": ("m", "-", "baro bias"),
     "odometer_scale_factor": ("1", "b", "odometer scale-factor error"),
@@ -84,14 +89,19 @@ def write_estimate(path, result, *, force=False, before_commit=None, dataset="")
                 w.add_group(f"innovation/{sensor}/epoch", rec["epoch_t"], {
                     k: (rec[k], m, None) for k, m in _EPOCH_META.items()})
         sensor = [k for k in _SENSOR_META if k in result.estimate]
+        sf = {k: m for k, m in _SCALE_FACTOR_META.items() if k in result.estimate}
         w.add_group("sigma", result.t, {
             **{k: (result.sigma[k], m, d) for k, (m, d) in _SIGMA_META.items()},
             **{k: (result.sigma[k], (u, f, "filter 1-sigma of the " + t), None)
-               for k, (u, f, t) in _SENSOR_META.items() if k in sensor}})
+               for k, (u, f, t) in _SENSOR_META.items() if k in sensor},
+            **{k: (result.sigma[k], (u, f, "filter 1-sigma of the " + t), "xyz")
+               for k, (u, f, t) in sf.items()}})
         w.add_group("estimate", result.t, {
             **{k: (result.estimate[k], m, d) for k, (m, d) in _ESTIMATE_META.items()},
             **{k: (result.estimate[k], (u, f, "estimated " + t), None)
-               for k, (u, f, t) in _SENSOR_META.items() if k in sensor}})
+               for k, (u, f, t) in _SENSOR_META.items() if k in sensor},
+            **{k: (result.estimate[k], (u, f, "estimated " + t), "xyz")
+               for k, (u, f, t) in sf.items()}})
         g = w.add_group("nees", result.t, {"nees": (result.nees, (
             "1", "-", "normalised estimation error squared of the navigation states"), None)})
         g.attrs["dof"] = result.dof

@@ -370,3 +370,34 @@ def test_the_estimate_figure_draws_sigma_nees_nis_biases_and_the_outage(tmp_path
     for a in fig.axes:
         assert a.get_legend().get_window_extent(r).y0 >= a.get_window_extent(r).y1 - 1
     plt.close(fig)
+
+
+def test_a_turning_table_makes_the_scale_factor_state_observable(tmp_path, capsys):
+    # 100 ppm on the z gyro under 5 deg/s about z: 1.8 deg/h of heading drift that no
+    # bias state explains; with the scale-factor states the filter finds the 100 ppm
+    from rins.filter.kalman import FilterOptions
+    sc = load_scenario(SCENARIOS / "filter-static.yaml", [
+        "turntable.scheme=continuous", "turntable.rate=5 deg/s",
+        "imu.gyro.scale_factor=[0 ppm, 0 ppm, 100 ppm]"])
+    path = _dataset(sc, tmp_path / "sf.h5")
+    without = run_filter(path)
+    with_sf = run_filter(path, options=FilterOptions(states=("scale_factor",)))
+    assert np.mean(without.nees[1:]) > 10 * without.dof           # inconsistent
+    assert np.mean(with_sf.nees[1:]) < 1.5 * with_sf.dof
+    est, sig = with_sf.estimate["gyro_scale_factor"][-1], with_sf.sigma["gyro_scale_factor"][-1]
+    assert abs(est[2] - 100e-6) < 3 * sig[2] and sig[2] < 5e-6
+    assert ("gyro_scale_factor", "z") in with_sf.learned()
+    assert ("gyro_scale_factor", "x") not in with_sf.learned()   # x, y: not made observable
+    out = tmp_path / "est.h5"
+    assert main(["filter", str(path), "-o", str(out), "--states", "scale_factor"]) == 0
+    assert "sigma below half its prior: " in capsys.readouterr().out
+    with h5py.File(out, "r") as f:
+        np.testing.assert_array_equal(f["estimate/gyro_scale_factor"][()],
+                                      with_sf.estimate["gyro_scale_factor"])
+    for words, phrase in (("misalignment", "not a state of the filter"),
+                          ("scale", "expected names from scale_factor")):
+        assert main(["filter", str(path), "-o", str(tmp_path / "x.h5"), "--states",
+                     words]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and phrase in err, err
+    assert not (tmp_path / "x.h5").exists()
