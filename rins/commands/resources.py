@@ -37,8 +37,9 @@ READ_AHEAD_MEMORY = 80 * 2**20   # B: three 2^18-sample blocks of 9 channels (ge
 ROW_MEMORY = (10 + 44 + 20) * 8
 ROW_DISK = 44 * 8                # B per output row: /truth, /nav, /error, uncompressed
 IMU_SAMPLE_DISK = (4 * 3 + 1) * 8   # B per IMU sample: dtheta_true, dv_true, dtheta, dv, t
-ALLAN_FAST, ALLAN_SLOW = 1 << 20, 2_000_000   # rows of its fast and slow phase records
-ALLAN_COPIES = 3                 # the records and the second differences made of them
+# rins allan holds one channel at a time: its increments, its phase and (--channel
+# error) the true increments read to subtract (float64 each, per sample)
+ALLAN_COPIES = 3
 # B per output row of the filter: /truth, /nav, /error as a run's, /sigma, /estimate,
 # /nees and their temporaries, held whole until written
 FILTER_ROW_MEMORY = (44 + 30 + 20) * 8 * 3
@@ -57,8 +58,9 @@ SECONDS = {
     "general_sample": 2.5e-7,     # a moving vehicle or a stepped table: the generator too
     "imu_sample": 1.25e-7,        # one stored IMU sample (--imu), deflated
     "row": 3.1e-6,                # one output row: errors, HDF5, deflate
-    "allan_sample": 9.4e-8,       # one sample of the stationary record
-    "allan_row": 1.25e-6,         # one row of its phase records, over every tau
+    "allan_sample": 9.4e-8,       # one sample of the stationary record, made and stored
+    "allan_row": 1.25e-6,         # one sample of the 6 channels over every tau, per decade
+    "allan_read": 2.0e-8,         # one sample of the 6 channels read from a dataset
     "filter_start": 1.56,         # scipy, filterpy, the error-state model
     "filter_sample": 1.25e-5,     # one IMU sample re-mechanized, covariance steps
     "filter_update": 6.25e-5,     # one scalar measurement update
@@ -161,13 +163,27 @@ def estimate_validate(sc):
     return Estimate(e.memory + sc.n_out * 20 * 8 * 4, 0.0, 0, e.seconds)
 
 
+def _decades(n):
+    import math
+    return max(1.0, math.log10(max(n, 4) / 4))
+
+
 def estimate_allan(sc, duration):
-    """``rins allan`` of a stationary record of ``duration`` [s]: its samples made, then
-    the phase records (``rins.sensors.allan.stationary_record``) analysed."""
+    """``rins allan`` of a stationary record of ``duration`` [s]: its samples made (kept per
+    channel in a temporary folder, 48 B a sample), then analysed one channel at a time
+    over every tau (``rins.sensors.allan``)."""
     n = int(round(duration / sc.dt))
-    rows = min(ALLAN_FAST, n) + 1 + n // max(1, -(-n // ALLAN_SLOW)) + 1
-    memory = BASE_MEMORY + ALLAN_COPIES * rows * 6 * 8
-    return Estimate(memory, 0.0, 0, _seconds(allan_sample=n, allan_row=rows))
+    memory = BASE_MEMORY + ALLAN_COPIES * (n + 1) * 8
+    return Estimate(memory, 0.0, 0, _seconds(allan_sample=n, allan_row=n * _decades(n)))
+
+
+def estimate_allan_record(n, held=0, read=False):
+    """``rins allan`` of a record of ``n`` samples: ``held`` bytes already in memory (the
+    increments a record reader returns; 0 for a dataset, read per channel), ``read``:
+    read from a dataset's /imu."""
+    memory = BASE_MEMORY + held + ALLAN_COPIES * (n + 1) * 8
+    return Estimate(memory, 0.0, 0, _seconds(allan_row=n * _decades(n),
+                                             allan_read=n if read else 0))
 
 
 def estimate_filter(sc, updates_per_s):

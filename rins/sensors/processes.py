@@ -18,6 +18,10 @@ tau the averaging time [s]. docs/sensors.md derives every line.
 * ``FLICKER_RATIOS``, ``FLICKER_WEIGHTS``: the flicker-like sum of three Gauss-Markov
   processes (T, T/10, T/100) whose Allan deviation is 0.664 B within -1.8/+0.7 % over
   tau in [T/50, 2 T] (and within 10 % over [T/96, 3.4 T]).
+* ``WIDE_RATIOS``, ``WIDE_WEIGHTS``: ``flicker_wide``, three Gauss-Markov processes (T,
+  T/55.9, T/3089) whose Allan deviation stays within 1.00-1.26 x 0.664 B over tau in
+  [1.79e-4 T, 6.13 T] (4.5 decades; the presets whose white noise meets the floor
+  decades below their longest tau).
 * ``avar_*``: the Allan variance of each term, for the datasheet lines of ``rins allan``.
 """
 import math
@@ -29,7 +33,13 @@ ALLAN_GM_PEAK = 0.6173642831444356  # max over tau of sigma_A(tau) / sigma, Gaus
 ALLAN_GM_PEAK_AT = 1.8926173792845997   # its tau / T
 FLICKER_RATIOS = (1.0, 0.1, 0.01)   # correlation times of the sum, / bias_correlation_time
 FLICKER_WEIGHTS = (2.1145, 1.5119, 2.0522)  # sigma_m^2 / (0.664 B)^2 (least squares, >= 0)
-MODELS = ("gauss_markov", "flicker")
+# the wide flicker-like sum: three Gauss-Markov processes (T, T/55.9, T/3089), variances
+# chosen (minimax of log sigma_A over 4.5 decades, then scaled) so that the Allan deviation
+# never falls below 0.664 B over tau in [1.79e-4 T, 6.13 T] and peaks at 1.26 x 0.664 B:
+# three states cannot hold a floor flatter over that width (+-11.5 % when centred)
+WIDE_RATIOS = (1.0, 0.0178821, 0.0003237)
+WIDE_WEIGHTS = (3.9652, 3.7324, 3.9269)
+MODELS = ("gauss_markov", "flicker", "flicker_wide")
 
 
 def _gm_avar_unit(x):
@@ -52,6 +62,9 @@ def gm_components(model, B, T):
     if model == "flicker":
         return [(T * r, ALLAN_FLOOR * B * math.sqrt(w))
                 for r, w in zip(FLICKER_RATIOS, FLICKER_WEIGHTS)]
+    if model == "flicker_wide":
+        return [(T * r, ALLAN_FLOOR * B * math.sqrt(w))
+                for r, w in zip(WIDE_RATIOS, WIDE_WEIGHTS)]
     raise ValueError(f"unknown bias model {model!r}")
 
 
@@ -95,6 +108,11 @@ def avar_white(tau, N):
 def avar_random_walk(tau, K):
     """Rate random walk K: K^2 tau / 3."""
     return K * K * np.asarray(tau, dtype=float) / 3.0
+
+
+def avar_rate_ramp(tau, R):
+    """Rate ramp R [unit/s]: R^2 tau^2 / 2 (IEEE Std 952)."""
+    return 0.5 * (R * np.asarray(tau, dtype=float)) ** 2
 
 
 def avar_quantization(tau, q):

@@ -1,0 +1,182 @@
+"""``rins allan`` figures: the preset readings, and the 60 h record against allantools.
+
+    python -m tools.allan_bench presets [--seeds 3]      # every preset: reading / B, ARW
+    python -m tools.allan_bench oadev [--hours 60]       # dataset vs allantools.oadev
+
+``presets``: each preset's IMU at rest (``rins.sensors.allan.allan``) on the record the
+acceptance names (2 h for the MEMS and tactical FOG grades, 24 h for navigation and
+strategic, 100 Hz), seeds 1..N: the datasheet reading (curve minimum / 0.664) over the
+asked bias instability B, the fitted white noise over the asked one, the minimum over
+tau of the asked terms' closed-form curve over 0.664 B (the dip, without the
+estimator's scatter) and the tau range over which the model's own Allan deviation is
+within -10 % of 0.664 B.
+
+``oadev``: a rins dataset of the navigation preset at rest (``rins run --imu``, the
+stationary scenario, ``--hours`` long at 100 Hz) analysed by ``rins allan DATASET
+--json`` in a fresh process (its peak RSS from /usr/bin/time-like ``resource`` figures
+of the child, its wall time), then the same /imu columns given to allantools' ``oadev``
+(rates, data_type="freq", at the same taus; its own process, its own peak RSS and wall
+time): the largest relative difference over every tau and channel.
+"""
+import argparse
+import json
+import math
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+RECORD_H = {"consumer_mems": 2, "tactical_mems": 2, "tactical_fog": 2, "navigation": 24,
+            "strategic": 24}
+
+
+def floor_range(req, tol=0.1):
+    """tau range [s] where the bias-instability model alone is within -tol of 0.664 B."""
+    from rins.sensors.processes import ALLAN_FLOOR, avar_bias_instability
+    tau = np.logspace(-3, 7, 4001)
+    a = np.sqrt(avar_bias_instability(tau, req["model"], req["bias"], req["T"]))
+    ok = np.flatnonzero(a >= (1 - tol) * ALLAN_FLOOR * req["bias"])
+    runs = np.split(ok, np.flatnonzero(np.diff(ok) > 1) + 1)
+    run = max(runs, key=len)
+    return tau[run[0]], tau[run[-1]], a[run].max() / (ALLAN_FLOOR * req["bias"])
+
+
+def presets(seeds):
+    import rins
+    from rins.sensors import allan
+    from rins.sensors.processes import ALLAN_FLOOR
+    print(f"{'preset':<14} {'axis':<8} {'h':>3} {'reading/B (seeds)':<26} {'N fit/asked':<22} "
+          f"{'closed-form min/F':>17}  floor (model within -10 %, peak)")
+    for name, hours in RECORD_H.items():
+        rows = {}
+        for seed in range(1, seeds + 1):
+            sc = rins.parse_scenario(f"name: {name}\nduration: {hours} h\nimu_rate: 100 Hz\n"
+                                     f"imu: {{preset: {name}}}\nseed: {seed}\n")
+            t0 = time.perf_counter()
+            res = allan.allan(sc)
+            fits = allan.fit(res)
+            el = time.perf_counter() - t0
+            for a, f in enumerate(fits):
+                req = res["requested"][a]
+                rows.setdefault(a, []).append((f["bias_floor"] / req["bias"],
+                                               f["white"] / req["white"], req))
+        for a, r in rows.items():
+            req = r[0][2]
+            tau = res["tau"]
+            closed = np.sqrt(allan.model_avar(tau, req)).min() / (ALLAN_FLOOR * req["bias"])
+            lo, hi, peak = floor_range(req)
+            print(f"{name:<14} {allan.AXES[a]:<8} {hours:>3} "
+                  f"{' '.join(f'{x[0]:.3f}' for x in r):<26} "
+                  f"{' '.join(f'{x[1]:.4f}' for x in r):<22} {closed:>17.3f}  "
+                  f"{lo:.3g}-{hi:.3g} s ({req['model']}, T = {req['T']:g} s, peak {peak:.2f})")
+        print(f"  ({name}: {el:.1f} s for the last seed's record and fit)", flush=True)
+
+
+def _child(code):
+    """Run ``code`` in a fresh interpreter: (stdout, wall s, peak RSS MiB of the child)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    t0 = time.perf_counter()
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       cwd=Path(__file__).resolve().parents[1])
+    wall = time.perf_counter() - t0
+    if r.returncode:
+        sys.exit(r.stderr)
+    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    # ru_maxrss of the children is the largest of them: each child below is larger than
+    # the last or its figure is printed by the child itself
+    return r.stdout, wall, max(peak, before) / 1024
+
+
+SELF_RSS = ("import resource, sys; "
+            "print('RSS', resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, "
+            "file=sys.stderr)")
+
+
+def oadev(hours, folder):
+    folder = Path(folder)
+    data = folder / f"nav-{hours:g}h.h5"
+    if not data.exists():
+        sc = folder / "static.yaml"
+        sc.write_text(f"name: allan-bench\nduration: {hours:g} h\nimu_rate: 100 Hz\n"
+                      "site: {latitude: 30 deg}\nturntable: {scheme: none}\n"
+                      "imu: {preset: navigation}\noutput: {rate: 0.01 Hz}\nseed: 5\n")
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "rins.cli", "run", str(sc), "--imu", "-o",
+                        str(data), "-q"], check=True)
+        print(f"dataset {data} written in {time.perf_counter() - t0:.0f} s")
+    ours_code = ("import json, resource, sys, time\n"
+                 "from rins.cli import main\n"
+                 "t0 = time.perf_counter()\n"
+                 f"sys.argv = ['rins', 'allan', {str(data)!r}, '--json', '--max-time', 'none']\n"
+                 "import io, contextlib\n"
+                 "buf = io.StringIO()\n"
+                 "with contextlib.redirect_stdout(buf):\n"
+                 "    rc = main(sys.argv[1:])\n"
+                 "rep = json.loads(buf.getvalue())\n"
+                 "print(json.dumps({'tau': rep['tau_s'], 'adev': rep['adev_si'], 'rc': rc,\n"
+                 "  'wall': time.perf_counter() - t0,\n"
+                 "  'rss': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))\n")
+    out, wall_ours, _ = _child(ours_code)
+    ours = json.loads(out)
+    tau = np.array(ours["tau"])
+    np.save(folder / "taus.npy", tau)
+    ref_code = ("import json, resource, time\n"
+                "import numpy as np, h5py, allantools\n"
+                f"taus = np.load({str(folder / 'taus.npy')!r})\n"
+                "t0 = time.perf_counter()\n"
+                "res = []\n"
+                f"with h5py.File({str(data)!r}, 'r') as f:\n"
+                "    dt = float(f['imu/t'][1] - f['imu/t'][0])\n"
+                "    for name in ('dtheta', 'dv'):\n"
+                "        for j in range(3):\n"
+                "            y = f['imu/' + name][1:, j]\n"
+                "            r = (y - y.mean()) / dt      # rates; a constant changes no ADEV\n"
+                "            t, ad, _, _ = allantools.oadev(r, rate=1 / dt, data_type='freq',\n"
+                "                                           taus=taus)\n"
+                "            res.append(ad.tolist())\n"
+                "print(json.dumps({'tau': t.tolist(), 'adev': res,\n"
+                "  'wall': time.perf_counter() - t0,\n"
+                "  'rss': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))\n")
+    out, wall_ref, _ = _child(ref_code)
+    ref = json.loads(out)
+    a, b = np.array(ours["adev"]), np.array(ref["adev"])
+    if a.shape != b.shape or not np.allclose(ref["tau"], tau, rtol=1e-12):
+        sys.exit(f"tau grids differ: {a.shape} vs {b.shape}")
+    rel = np.abs(a / b - 1)
+    n = int(round(hours * 3600 * 100))
+    print(f"record: {hours:g} h at 100 Hz, {n} samples x 6 channels, {tau.size} taus "
+          f"({tau[0]:g} to {tau[-1]:g} s)")
+    print(f"max |rins / allantools - 1| over every tau and channel: {rel.max():.3g} "
+          f"(at tau = {tau[np.unravel_index(rel.argmax(), rel.shape)[1]]:g} s)")
+    print(f"rins allan (whole command, fresh process): {ours['wall']:.1f} s inside, "
+          f"{wall_ours:.1f} s wall, peak RSS {ours['rss']:.0f} MiB")
+    print(f"allantools.oadev (read + 6 channels): {ref['wall']:.1f} s inside, "
+          f"{wall_ref:.1f} s wall, peak RSS {ref['rss']:.0f} MiB")
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("what", choices=("presets", "oadev"))
+    p.add_argument("--seeds", type=int, default=3)
+    p.add_argument("--hours", type=float, default=60.0)
+    p.add_argument("--folder", default=None, help="where the dataset goes (default: a "
+                                                  "temporary folder)")
+    a = p.parse_args()
+    if a.what == "presets":
+        presets(a.seeds)
+    else:
+        if a.folder:
+            os.makedirs(a.folder, exist_ok=True)
+            oadev(a.hours, a.folder)
+        else:
+            with tempfile.TemporaryDirectory() as d:
+                oadev(a.hours, d)
+
+
+if __name__ == "__main__":
+    main()
