@@ -6,7 +6,8 @@
 ``presets``: each preset's IMU at rest (``rins.sensors.allan.allan``) on the record the
 acceptance names (2 h for the MEMS and tactical FOG grades, 24 h for navigation and
 strategic, 100 Hz), seeds 1..N: the datasheet reading (curve minimum / 0.664) over the
-asked bias instability B, the fitted white noise over the asked one, the minimum over
+asked bias instability B, the flat-floor fit of B over B, the fitted white noise over
+the asked one, the minimum over
 tau of the asked terms' closed-form curve over 0.664 B (the dip, without the
 estimator's scatter) and the tau range over which the model's own Allan deviation is
 within -10 % of 0.664 B.
@@ -50,8 +51,9 @@ def presets(seeds):
     import rins
     from rins.sensors import allan
     from rins.sensors.processes import ALLAN_FLOOR
-    print(f"{'preset':<14} {'axis':<8} {'h':>3} {'reading/B (seeds)':<26} {'N fit/asked':<22} "
-          f"{'closed-form min/F':>17}  floor (model within -10 %, peak)")
+    print(f"{'preset':<14} {'axis':<8} {'h':>3} {'reading/B (seeds)':<20} "
+          f"{'flat fit/B':<20} {'N fit/asked':<22} {'closed min/F':>12}  floor (model "
+          "within -10 %, peak)")
     for name, hours in RECORD_H.items():
         rows = {}
         for seed in range(1, seeds + 1):
@@ -64,15 +66,17 @@ def presets(seeds):
             for a, f in enumerate(fits):
                 req = res["requested"][a]
                 rows.setdefault(a, []).append((f["bias_floor"] / req["bias"],
-                                               f["white"] / req["white"], req))
+                                               f["white"] / req["white"], req,
+                                               f["bias_flat"] / req["bias"]))
         for a, r in rows.items():
             req = r[0][2]
             tau = res["tau"]
             closed = np.sqrt(allan.model_avar(tau, req)).min() / (ALLAN_FLOOR * req["bias"])
             lo, hi, peak = floor_range(req)
             print(f"{name:<14} {allan.AXES[a]:<8} {hours:>3} "
-                  f"{' '.join(f'{x[0]:.3f}' for x in r):<26} "
-                  f"{' '.join(f'{x[1]:.4f}' for x in r):<22} {closed:>17.3f}  "
+                  f"{' '.join(f'{x[0]:.3f}' for x in r):<20} "
+                  f"{' '.join(f'{x[3]:.3f}' for x in r):<20} "
+                  f"{' '.join(f'{x[1]:.4f}' for x in r):<22} {closed:>12.3f}  "
                   f"{lo:.3g}-{hi:.3g} s ({req['model']}, T = {req['T']:g} s, peak {peak:.2f})")
         print(f"  ({name}: {el:.1f} s for the last seed's record and fit)", flush=True)
 

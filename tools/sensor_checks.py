@@ -201,8 +201,10 @@ imu_rate: 10 Hz
 earth: {{model: spherical, radius: 6378137 m, gravity: 9.80665 m/s^2}}
 site: {{latitude: 30 deg, longitude: 108 deg, height: 0 m}}
 turntable: {{scheme: {scheme}, rate: 6 deg/s}}
-imu: {{preset: navigation, gyro: {{arw: 0 deg/sqrt(h), turn_on_bias: 0 deg/h}},
-       accel: {{vrw: 0 ug/sqrt(Hz), turn_on_bias: 0 ug}}}}
+imu: {{preset: navigation, gyro: {{arw: 0 deg/sqrt(h), turn_on_bias: 0 deg/h,
+                                   bias_correlation_time: 1 h, bias_model: flicker}},
+       accel: {{vrw: 0 ug/sqrt(Hz), turn_on_bias: 0 ug, bias_correlation_time: 1 h,
+               bias_model: flicker}}}}
 output: {{rate: 0.1 Hz}}
 """
 

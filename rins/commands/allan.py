@@ -38,9 +38,7 @@ def input_kind(path, layout=None):
     """'scenario', 'dataset' or 'record', from the content of ``path``."""
     from ..sensors.allan import InputError
     p = Path(path)
-    if layout == "rins":
-        return "dataset"
-    if layout is not None or p.is_dir():
+    if p.is_dir():
         return "record"
     if not p.exists():
         raise InputError(path, "an existing file or folder (no such file)")
@@ -93,7 +91,8 @@ def main(args):
                 raise bad(opt, given if isinstance(given, str) else given[0],
                                     f"a scenario as INPUT ('{args.scenario}' is a {kind}, "
                                     "analysed whole)")
-    if kind != "record" and args.layout not in (None, "rins"):
+    if args.layout is not None and (kind == "scenario" or
+                                    (kind == "dataset" and args.layout != "rins")):
         raise bad("--layout", args.layout, f"a record as INPUT; '{args.scenario}' "
                                                      f"is a {kind}")
     out = missing = None
@@ -118,13 +117,17 @@ def main(args):
         base.check_budget(resources.estimate_allan_record(src.n, read=True), out, args,
                           "analyse a shorter record")
     else:
-        from ..io.imu_record import read_record
+        from ..io.imu_record import LAYOUTS, read_record
+        from ..sensors.allan import InputError
         try:
             rec = read_record(args.scenario, args.layout)
-        except ValueError as e:
-            if isinstance(e, ScenarioError):
-                raise
-            raise bad("--layout", args.layout, f"a record layout ({e})") from None
+        except ScenarioError:
+            raise
+        except ValueError:
+            raise bad("--layout", args.layout, f"a record layout ({', '.join(LAYOUTS[1:])} "
+                                               "or a layout file)") from None
+        except OSError as e:                # reading the input, not writing: bad input
+            raise InputError(args.scenario, f"a readable record ({e.strerror or e})") from None
         src = allan.record_source(rec)
         held = rec.dtheta.nbytes + rec.dv.nbytes
         base.check_budget(resources.estimate_allan_record(src.n, held=held), out, args,

@@ -25,5 +25,5 @@ f^b of a moving vehicle), ``gimbal`` (turntable angles and the IMU point rates),
 ``static_imu`` (closed-form increments), ``chebyshev`` (the integrator's kernels),
 ``sensors`` (Eq. (10) and the stochastic terms on increments), ``random`` (xoshiro256++
 streams and the ziggurat normal), ``strapdown`` and ``strapdown_nsample`` (the
-mechanizations), ``batch`` (K static-base trajectories at once: counter-based noise, vectorised mechanization).
+mechanizations), ``allan`` (the phase and second-difference sums of ``rins allan``), ``batch`` (K static-base trajectories at once: counter-based noise, vectorised mechanization).
 """

@@ -25,9 +25,9 @@ confidence intervals and the fitted terms with their uncertainties (docs/sensors
   (``allantools.edf_greenhall``, overlapping, d = 2) and its interval the chi-square one
   (``allantools.confidence_interval``, 68.3 %). The weights are 1 / the variance of each
   point, 2 sigma^4 / edf, with the fitted model's sigma (three passes). The uncertainty
-  of each term: the fit's covariance with those variances, times the grid's points per
-  octave (neighbouring overlapping estimates share most of their data; counted as one
-  independent point an octave), propagated to the term (sd(c) / (2 sqrt(c)) of a
+  of each term: the fit's covariance with those variances, times the grid's points in a
+  factor 4 of tau (neighbouring overlapping estimates share most of their data; counted
+  as one independent point in a factor 4), propagated to the term (sd(c) / (2 sqrt(c)) of a
   variance coefficient c; a term fitted to zero gets sqrt(sd(c)), the value one
   standard deviation allows).
 * the datasheet reading: the curve's minimum / 0.664 (IEEE Std 952), with the interval of
@@ -312,48 +312,72 @@ def _wnnls(A, y, sd):
     return coef
 
 
+def _fit_terms(tau, y, A, m, N):
+    """Weighted NNLS of the Allan variance y on the columns A (module docstring): the
+    coefficients, their standard deviations and the fitted curve."""
+    # neighbouring overlapping estimates share most of their data: one point in a factor
+    # 4 of tau counts as independent (against the spread over seeds: stated / actual
+    # sigma 0.8-1.3 for white, bias instability and random walk, docs/sensors.md)
+    ppo = PER_DECADE * math.log10(4.0)
+    edf = np.maximum(N / m - 1.0, 1.0)      # first weights: the interval count
+    mod = np.maximum(y, 1e-300)
+    coef = np.zeros(A.shape[1])
+    sd_c = np.zeros_like(coef)
+    if not y.any():
+        return coef, sd_c, mod
+    for _ in range(3):
+        coef = _wnnls(A, y, mod * np.sqrt(2.0 / edf))
+        mod = np.maximum(A @ coef, 1e-300)
+        edf = intervals(np.sqrt(mod), noise_alpha(tau, mod), m, N)[0]
+    J = A / (mod * np.sqrt(2.0 / edf))[:, None]
+    active = coef > 0
+    full = np.linalg.pinv(J.T @ J) * ppo
+    if active.any():
+        Ja = J[:, active]
+        sd_c[active] = np.sqrt(np.maximum(np.diag(np.linalg.pinv(Ja.T @ Ja)) * ppo, 0))
+    sd_c[~active] = np.sqrt(np.maximum(np.diag(full)[~active], 0))
+    return coef, sd_c, mod
+
+
+def _values(used, coef, sd_c):
+    """{term: value}, {term: sd} of the variance coefficients (sqrt, propagated)."""
+    vals, sds = dict.fromkeys(TERMS, 0.0), dict.fromkeys(TERMS, 0.0)
+    for j, c, s in zip(used, coef, sd_c):
+        t = TERMS[j]
+        vals[t] = float(math.sqrt(c))
+        sds[t] = float(s / (2.0 * vals[t]) if c > 0 else math.sqrt(s))
+    return vals, sds
+
+
 def fit(result):
     """Per axis: the fitted terms (SI) with their standard deviations, the datasheet
-    reading, and per point the noise type, edf and interval (module docstring)."""
+    reading, the flat-floor fit of B, and per point the noise type, edf and interval
+    (module docstring)."""
     tau, adev, m, N = result["tau"], result["adev"], result["m"], result["N"]
     reqs = result["requested"] or [None] * 6
-    ppo = PER_DECADE * math.log10(2.0)      # grid points per octave
     fits = []
     for a, req in enumerate(reqs):
         y = adev[:, a] ** 2
         A = _basis(tau, req)
         used = [j for j in range(A.shape[1]) if A[:, j].any()]
-        A = A[:, used]
-        edf = np.maximum(N / m - 1.0, 1.0)             # first weights: the interval count
-        mod = np.maximum(y, 1e-300)
-        coef = np.zeros(A.shape[1])
-        if y.any():
-            for _ in range(3):
-                coef = _wnnls(A, y, mod * np.sqrt(2.0 / edf))
-                mod = np.maximum(A @ coef, 1e-300)
-                edf = intervals(np.sqrt(mod), noise_alpha(tau, mod), m, N)[0]
+        coef, sd_c, mod = _fit_terms(tau, y, A[:, used], m, N)
+        vals, sds = _values(used, coef, sd_c)
+        flat, flat_sd = vals["bias"], sds["bias"]
+        if req is not None and req["bias"] > 0:
+            # the datasheet's fit: the same terms with a flat floor 0.664 B in place of
+            # the asked model (what a user fits to a curve of unknown process)
+            A = _basis(tau, {**req, "bias": 0.0})
+            used_f = [j for j in range(A.shape[1]) if A[:, j].any()]
+            cf, sf, _ = _fit_terms(tau, y, A[:, used_f], m, N)
+            v, sd = _values(used_f, cf, sf)
+            flat, flat_sd = v["bias"], sd["bias"]
         alpha = noise_alpha(tau, mod)
         edf, lo, hi = intervals(adev[:, a], alpha, m, N)
-        # covariance of the variance coefficients, one independent point an octave
-        J = A / (mod * np.sqrt(2.0 / edf))[:, None]
-        active = coef > 0
-        sd_c = np.zeros_like(coef)
-        if y.any():
-            full = np.linalg.pinv(J.T @ J) * ppo
-            if active.any():
-                Ja = J[:, active]
-                sd_c[active] = np.sqrt(np.maximum(np.diag(np.linalg.pinv(Ja.T @ Ja)) * ppo, 0))
-            sd_c[~active] = np.sqrt(np.maximum(np.diag(full)[~active], 0))
-        vals, sds = dict.fromkeys(TERMS, 0.0), dict.fromkeys(TERMS, 0.0)
-        for j, c, s in zip(used, coef, sd_c):
-            t = TERMS[j]
-            vals[t] = float(math.sqrt(c))
-            sds[t] = float(s / (2.0 * vals[t]) if c > 0 else math.sqrt(s))
         fi = int(np.argmin(adev[:, a]))
         fits.append({"q": vals["q"], "white": vals["white"], "bias_fit": vals["bias"],
-                     "rw": vals["rw"], "ramp": vals["ramp"],
+                     "rw": vals["rw"], "ramp": vals["ramp"], "bias_flat": flat,
                      "sigma": {"q": sds["q"], "white": sds["white"], "bias_fit": sds["bias"],
-                               "rw": sds["rw"], "ramp": sds["ramp"]},
+                               "rw": sds["rw"], "ramp": sds["ramp"], "bias_flat": flat_sd},
                      "ramp_fitted": req is None,
                      "floor": float(adev[fi, a]), "floor_tau": float(tau[fi]),
                      "bias_floor": float(adev[fi, a] / ALLAN_FLOOR),
@@ -396,6 +420,8 @@ def report(result, fits=None):
                                  "floor_over_0.664_interval":
                                      [v / u["bias"][0] for v in f["bias_floor_interval"]],
                                  "floor_tau_s": f["floor_tau"],
+                                 "flat_fit": f["bias_flat"] / u["bias"][0],
+                                 "flat_fit_sigma": f["sigma"]["bias_flat"] / u["bias"][0],
                                  "model": None if req is None or req["bias"] == 0
                                  else req["model"],
                                  "correlation_time_s": None if req is None or req["bias"] == 0
@@ -438,6 +464,8 @@ def format_report(rep):
                 ("  min adev/0.664", b["asked"], b["floor_over_0.664"], None,
                  f"{b['unit']} (at tau = {b['floor_tau_s']:.3g} s; 68 % interval "
                  f"{lo:.4g}..{hi:.4g})"),
+                ("  flat-floor fit", b["asked"], b["flat_fit"], b["flat_fit_sigma"],
+                 b["unit"]),
                 ("random walk", r["asked"], r["fitted"], r["sigma"], r["unit"]),
                 ("quantization", q["asked"], q["fitted"], q["sigma"], q["unit"])]
         if "rate_ramp" in t:
