@@ -58,9 +58,10 @@ SECONDS = {
     "general_sample": 2.5e-7,     # a moving vehicle or a stepped table: the generator too
     "imu_sample": 1.25e-7,        # one stored IMU sample (--imu), deflated
     "row": 3.1e-6,                # one output row: errors, HDF5, deflate
+    "allan_start": 1.2,           # scipy.stats and allantools, the fit and its intervals
     "allan_sample": 9.4e-8,       # one sample of the stationary record, made and stored
-    "allan_row": 1.25e-6,         # one sample of the 6 channels over every tau, per decade
-    "allan_read": 2.0e-8,         # one sample of the 6 channels read from a dataset
+    "allan_row": 7.8e-8,          # one sample of the 6 channels over the taus of a decade
+    "allan_read": 1.0e-7,         # one sample of the 6 channels read from a dataset
     "filter_start": 1.56,         # scipy, filterpy, the error-state model
     "filter_sample": 1.25e-5,     # one IMU sample re-mechanized, covariance steps
     "filter_update": 6.25e-5,     # one scalar measurement update
@@ -174,7 +175,8 @@ def estimate_allan(sc, duration):
     over every tau (``rins.sensors.allan``)."""
     n = int(round(duration / sc.dt))
     memory = BASE_MEMORY + ALLAN_COPIES * (n + 1) * 8
-    return Estimate(memory, 0.0, 0, _seconds(allan_sample=n, allan_row=n * _decades(n)))
+    return Estimate(memory, 0.0, 0, _seconds(allan_start=1, allan_sample=n,
+                                             allan_row=n * _decades(n)))
 
 
 def estimate_allan_record(n, held=0, read=False):
@@ -182,7 +184,7 @@ def estimate_allan_record(n, held=0, read=False):
     increments a record reader returns; 0 for a dataset, read per channel), ``read``:
     read from a dataset's /imu."""
     memory = BASE_MEMORY + held + ALLAN_COPIES * (n + 1) * 8
-    return Estimate(memory, 0.0, 0, _seconds(allan_row=n * _decades(n),
+    return Estimate(memory, 0.0, 0, _seconds(allan_start=1, allan_row=n * _decades(n),
                                              allan_read=n if read else 0))
 
 

@@ -294,12 +294,19 @@ def noise_alpha(tau, avar):
     return alpha
 
 
+def edf_greenhall(alpha, m, N):
+    """Greenhall's equivalent degrees of freedom (k,) of overlapping ADEV points of noise
+    types alpha (k,) at averaging factors m (k,) of N phase points (allantools)."""
+    import allantools
+    return np.array([allantools.edf_greenhall(int(a), 2, int(mm), int(N), overlapping=True)
+                     for a, mm in zip(alpha, m)])
+
+
 def intervals(adev, alpha, m, N):
     """(edf (k,), lower (k,), upper (k,)) of overlapping ADEV points: Greenhall's edf and
     the chi-square interval of CONFIDENCE (allantools)."""
     import allantools
-    edf = np.array([allantools.edf_greenhall(int(a), 2, int(mm), int(N), overlapping=True)
-                    for a, mm in zip(alpha, m)])
+    edf = edf_greenhall(alpha, m, N)
     lo, hi = np.empty_like(adev), np.empty_like(adev)
     for i, (d, e) in enumerate(zip(adev, edf)):
         lo[i], hi[i] = allantools.confidence_interval(d, e, ci=CONFIDENCE) if d > 0 else (0, 0)
@@ -328,7 +335,7 @@ def _fit_terms(tau, y, A, m, N):
     for _ in range(3):
         coef = _wnnls(A, y, mod * np.sqrt(2.0 / edf))
         mod = np.maximum(A @ coef, 1e-300)
-        edf = intervals(np.sqrt(mod), noise_alpha(tau, mod), m, N)[0]
+        edf = edf_greenhall(noise_alpha(tau, mod), m, N)
     J = A / (mod * np.sqrt(2.0 / edf))[:, None]
     active = coef > 0
     full = np.linalg.pinv(J.T @ J) * ppo

@@ -16,7 +16,10 @@ ROTATING = SCENARIOS / "paper-3.1-rotating.yaml"
 
 @pytest.mark.parametrize("args, phrases", [
     # before, each of these ran silently: for hours, or into gigabytes
-    (["allan", ROTATING, "--duration", "1e7 h"], ("would take about", "--max-time")),
+    # (rins allan holds one channel of the whole record: memory is passed to reach time)
+    (["allan", ROTATING, "--duration", "1e7 h", "--max-memory", "1e6 TiB"],
+     ("would take about", "--max-time")),
+    (["allan", ROTATING, "--duration", "1e7 h"], ("of memory", "--max-memory")),
     (["validate", ROTATING, "--set", "duration=1000 h", "--set", "output.rate=10 Hz"],
      ("of memory", "--max-memory")),
     (["run", ROTATING, "--set", "duration=1000 h", "-o", "o.h5", "--max-time", "10 s"],
