@@ -6,8 +6,8 @@
 ``presets``: each preset's IMU at rest (``rins.sensors.allan.allan``) on the record the
 acceptance names (2 h for the MEMS and tactical FOG grades, 24 h for navigation and
 strategic, 100 Hz), seeds 1..N: the datasheet reading (curve minimum / 0.664) over the
-asked bias instability B, the flat-floor fit of B over B, the fitted white noise over
-the asked one, the minimum over
+asked bias instability B (and the 68 % interval of that point, seed 1), the fitted
+white noise over the asked one, the minimum over
 tau of the asked terms' closed-form curve over 0.664 B (the dip, without the
 estimator's scatter) and the tau range over which the model's own Allan deviation is
 within -10 % of 0.664 B.
@@ -52,7 +52,7 @@ def presets(seeds):
     from rins.sensors import allan
     from rins.sensors.processes import ALLAN_FLOOR
     print(f"{'preset':<14} {'axis':<8} {'h':>3} {'reading/B (seeds)':<20} "
-          f"{'flat fit/B':<20} {'N fit/asked':<22} {'closed min/F':>12}  floor (model "
+          f"{'68 % interval, seed 1':<22} {'N fit/asked':<22} {'closed min/F':>12}  floor (model "
           "within -10 %, peak)")
     for name, hours in RECORD_H.items():
         rows = {}
@@ -67,7 +67,7 @@ def presets(seeds):
                 req = res["requested"][a]
                 rows.setdefault(a, []).append((f["bias_floor"] / req["bias"],
                                                f["white"] / req["white"], req,
-                                               f["bias_flat"] / req["bias"]))
+                                               f["bias_floor_interval"]))
         for a, r in rows.items():
             req = r[0][2]
             tau = res["tau"]
@@ -75,7 +75,7 @@ def presets(seeds):
             lo, hi, peak = floor_range(req)
             print(f"{name:<14} {allan.AXES[a]:<8} {hours:>3} "
                   f"{' '.join(f'{x[0]:.3f}' for x in r):<20} "
-                  f"{' '.join(f'{x[3]:.3f}' for x in r):<20} "
+                  f"{r[0][3][0] / req['bias']:.3f}-{r[0][3][1] / req['bias']:.3f}":<22} "
                   f"{' '.join(f'{x[1]:.4f}' for x in r):<22} {closed:>12.3f}  "
                   f"{lo:.3g}-{hi:.3g} s ({req['model']}, T = {req['T']:g} s, peak {peak:.2f})")
         print(f"  ({name}: {el:.1f} s for the last seed's record and fit)", flush=True)

@@ -22,7 +22,7 @@ COMMANDS = {
     "run": "simulate a scenario into an HDF5 dataset",
     "theory": "linear-theory constant terms for a scenario",
     "validate": "nonlinear simulation against the linear theory",
-    "allan": "Allan deviation of the scenario's IMU at rest",
+    "allan": "Allan deviation, intervals and fitted terms of a scenario's IMU at rest, a dataset or a record",
     "sweep": "Monte Carlo runs and parameter sweeps into SWEEP.h5 (the scenario's sweep "
              "block; docs/sweep.md)",
     "filter": "closed-loop Kalman filter of a dataset's IMU and aiding streams",

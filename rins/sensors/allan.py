@@ -32,6 +32,10 @@ confidence intervals and the fitted terms with their uncertainties (docs/sensors
   standard deviation allows).
 * the datasheet reading: the curve's minimum / 0.664 (IEEE Std 952), with the interval of
   that point.
+
+One module of ~550 lines on purpose: the sources, the estimator, the fit, the report's
+keys and the figure's lines are one analysis, changed together (the report and figure
+read the fit's fields).
 """
 import math
 import os
@@ -358,7 +362,7 @@ def _values(used, coef, sd_c):
 
 def fit(result):
     """Per axis: the fitted terms (SI) with their standard deviations, the datasheet
-    reading, the flat-floor fit of B, and per point the noise type, edf and interval
+    reading, and per point the noise type, edf and interval
     (module docstring)."""
     tau, adev, m, N = result["tau"], result["adev"], result["m"], result["N"]
     reqs = result["requested"] or [None] * 6
@@ -369,22 +373,13 @@ def fit(result):
         used = [j for j in range(A.shape[1]) if A[:, j].any()]
         coef, sd_c, mod = _fit_terms(tau, y, A[:, used], m, N)
         vals, sds = _values(used, coef, sd_c)
-        flat, flat_sd = vals["bias"], sds["bias"]
-        if req is not None and req["bias"] > 0:
-            # the datasheet's fit: the same terms with a flat floor 0.664 B in place of
-            # the asked model (what a user fits to a curve of unknown process)
-            A = _basis(tau, {**req, "bias": 0.0})
-            used_f = [j for j in range(A.shape[1]) if A[:, j].any()]
-            cf, sf, _ = _fit_terms(tau, y, A[:, used_f], m, N)
-            v, sd = _values(used_f, cf, sf)
-            flat, flat_sd = v["bias"], sd["bias"]
         alpha = noise_alpha(tau, mod)
         edf, lo, hi = intervals(adev[:, a], alpha, m, N)
         fi = int(np.argmin(adev[:, a]))
         fits.append({"q": vals["q"], "white": vals["white"], "bias_fit": vals["bias"],
-                     "rw": vals["rw"], "ramp": vals["ramp"], "bias_flat": flat,
+                     "rw": vals["rw"], "ramp": vals["ramp"],
                      "sigma": {"q": sds["q"], "white": sds["white"], "bias_fit": sds["bias"],
-                               "rw": sds["rw"], "ramp": sds["ramp"], "bias_flat": flat_sd},
+                               "rw": sds["rw"], "ramp": sds["ramp"]},
                      "ramp_fitted": req is None,
                      "floor": float(adev[fi, a]), "floor_tau": float(tau[fi]),
                      "bias_floor": float(adev[fi, a] / ALLAN_FLOOR),
@@ -427,8 +422,6 @@ def report(result, fits=None):
                                  "floor_over_0.664_interval":
                                      [v / u["bias"][0] for v in f["bias_floor_interval"]],
                                  "floor_tau_s": f["floor_tau"],
-                                 "flat_fit": f["bias_flat"] / u["bias"][0],
-                                 "flat_fit_sigma": f["sigma"]["bias_flat"] / u["bias"][0],
                                  "model": None if req is None or req["bias"] == 0
                                  else req["model"],
                                  "correlation_time_s": None if req is None or req["bias"] == 0
@@ -471,8 +464,6 @@ def format_report(rep):
                 ("  min adev/0.664", b["asked"], b["floor_over_0.664"], None,
                  f"{b['unit']} (at tau = {b['floor_tau_s']:.3g} s; 68 % interval "
                  f"{lo:.4g}..{hi:.4g})"),
-                ("  flat-floor fit", b["asked"], b["flat_fit"], b["flat_fit_sigma"],
-                 b["unit"]),
                 ("random walk", r["asked"], r["fitted"], r["sigma"], r["unit"]),
                 ("quantization", q["asked"], q["fitted"], q["sigma"], q["unit"])]
         if "rate_ramp" in t:

@@ -187,4 +187,4 @@ def test_report_keys_intervals_and_record_terms():
     assert axis["white"]["asked"] is None and "rate_ramp" in axis   # a record: nothing asked
     # white noise of 1e-5 per sample: N = 1e-5 / sqrt(dt) [rad/sqrt(s)]
     assert axis["white"]["fitted"] * math.radians(1) / 60 == pytest.approx(1e-4, rel=0.01)
-    assert "flat-floor fit" in allan.format_report(rep)
+    assert "min adev/0.664" in allan.format_report(rep)
