@@ -37,9 +37,9 @@ READ_AHEAD_MEMORY = 80 * 2**20   # B: three 2^18-sample blocks of 9 channels (ge
 ROW_MEMORY = (10 + 44 + 20) * 8
 ROW_DISK = 44 * 8                # B per output row: /truth, /nav, /error, uncompressed
 IMU_SAMPLE_DISK = (4 * 3 + 1) * 8   # B per IMU sample: dtheta_true, dv_true, dtheta, dv, t
-# rins allan holds one channel at a time: its increments, its phase and (--channel
-# error) the true increments read to subtract (float64 each, per sample)
-ALLAN_COPIES = 3
+# rins allan holds one channel at a time: its increments, overwritten by its phase
+# (float64), and their finite mask (1 byte): a bound of 1.5 float64 a sample
+ALLAN_COPIES = 1.5
 # B per output row of the filter: /truth, /nav, /error as a run's, /sigma, /estimate,
 # /nees and their temporaries, held whole until written
 FILTER_ROW_MEMORY = (44 + 30 + 20) * 8 * 3

@@ -8,7 +8,8 @@ overlapping estimator of IEEE Std 1139 / 952 on the N = n + 1 phase points,
 
     sum_{k=0}^{N-2m-1} (x_{k+2m} - 2 x_{k+m} + x_k)^2,
 
-which ``rins.sensors.allan`` divides by 2 (m h)^2 (N - 2m). O(N) per m, no temporaries.
+which ``rins.sensors.allan`` divides by 2 (m h)^2 (N - 2m). O(N) per m, no temporaries:
+the phase overwrites the increments it is made of.
 """
 from numba import njit
 
@@ -17,21 +18,23 @@ BLOCK = 4096    # terms summed before they join the total: rounding grows with t
 
 
 @njit(cache=True, nogil=True, error_model="numpy", fastmath=False)
-def phase(y, mean, x):
-    """x (n + 1,) [rad, m/s]: x_0 = 0, x_k = sum_{i<k} (y_i - mean), summed with
-    Neumaier's compensation (the phase of a 2e7-sample record keeps ~1e-16 of its size)."""
+def phase(x, mean):
+    """In place: x (n + 1,) holds the increments y in x[1:]; on return the phase
+    [rad, m/s] x_0 = 0, x_k = sum_{i<k} (y_i - mean), summed with Neumaier's compensation
+    (the phase of a 2e7-sample record keeps ~1e-16 of its size). In place, so that a
+    channel costs 8 bytes a sample."""
     s = 0.0
     c = 0.0
-    x[0] = 0.0
-    for i in range(y.shape[0]):
-        v = y[i] - mean
+    for i in range(1, x.shape[0]):
+        v = x[i] - mean
         t = s + v
         if abs(s) >= abs(v):
             c += (s - t) + v
         else:
             c += (v - t) + s
         s = t
-        x[i + 1] = s + c
+        x[i] = s + c
+    x[0] = 0.0
 
 
 @njit(cache=True, nogil=True, error_model="numpy", fastmath=False)

@@ -75,13 +75,15 @@ class InputError(ScenarioError):
         return f"input '{self.value}': expected {self.expected}"
 CONFIDENCE = 0.6826894921370859     # one standard deviation of a normal: erf(1 / sqrt(2))
 MIN_SAMPLES = 1000
+READ_BLOCK = 1 << 20        # rows of the true increments subtracted at a time (--channel error)
 PER_DECADE = 10
 TERMS = ("q", "white", "bias", "rw", "ramp")
 
 
 class Source:
-    """One channel at a time of a record: n samples of dt [s]; ``read(c)`` -> (n,)
-    increments of channel c (0-2 gyro x, y, z [rad], 3-5 accel [m/s]); ``requested``:
+    """One channel at a time of a record: n samples of dt [s]; ``read(c, out)`` writes
+    the (n,) increments of channel c (0-2 gyro x, y, z [rad], 3-5 accel [m/s]) into the
+    float64 array ``out``; ``requested``:
     the asked terms per axis (``requested(sc)``) or None; ``what``: a description."""
 
     def __init__(self, n, dt, read, requested=None, what="", close=None):
@@ -135,7 +137,12 @@ def scenario_source(sc, duration=None, chunk=1 << 16):
     except BaseException:
         shutil.rmtree(folder, ignore_errors=True)
         raise
-    return Source(n, dt, lambda c: np.fromfile(paths[c], dtype=np.float64),
+    def read(c, out):
+        with open(paths[c], "rb") as f:
+            got = f.readinto(memoryview(out).cast("B"))
+        if got != out.nbytes:
+            raise OSError(f"{paths[c]}: {got} of {out.nbytes} bytes")
+    return Source(n, dt, read,
                   requested(sc), f"the IMU of '{sc.name}' at rest",
                   close=lambda: shutil.rmtree(folder, ignore_errors=True))
 
@@ -184,14 +191,21 @@ def dataset_source(path, channel="measured"):
     except DatasetFormatError as e:
         raise InputError(str(path), f"a readable rins dataset ({e})") from None
 
-    def read(c):
+    def read(c, out):
         sensor, j = divmod(c, 3)
         with open_dataset(path) as h:
-            y = np.ascontiguousarray(h.read(f"/imu/{names[sensor]}", "f8", (rows, 3),
-                                            sel=np.s_[1:, j]))
-            if channel == "error":
-                y -= h.read(f"/imu/{names[2 + sensor]}", "f8", (rows, 3), sel=np.s_[1:, j])
-        return y
+            ds = h.dataset(f"/imu/{names[sensor]}", "f8", (rows, 3))
+            try:
+                ds.read_direct(out, source_sel=np.s_[1:, j])
+            except Exception as e:      # noqa: BLE001 - h5py: OSError, ValueError, ...
+                h.fail(ds.name, f"readable data ({e})")
+            if channel == "error":      # in blocks: no second channel in memory
+                true = f"/imu/{names[2 + sensor]}"
+                h.dataset(true, "f8", (rows, 3))
+                for k in range(1, rows, READ_BLOCK):
+                    b = min(READ_BLOCK, rows - k)
+                    out[k - 1:k - 1 + b] -= h.read(true, "f8", (rows, 3),
+                                                   sel=np.s_[k:k + b, j])
     return Source(n, dt, read, req, f"/imu ({channel}) of '{Path(path).name}'")
 
 
@@ -201,8 +215,9 @@ def record_source(rec):
     if n < MIN_SAMPLES:
         raise InputError(str(rec.path), f"a record of at least {MIN_SAMPLES} "
                                                     f"samples; it has {n}")
-    return Source(n, rec.dt, lambda c: np.ascontiguousarray(
-        (rec.dtheta if c < 3 else rec.dv)[1:, c % 3], dtype=np.float64), None,
+    def read(c, out):
+        out[:] = (rec.dtheta if c < 3 else rec.dv)[1:, c % 3]
+    return Source(n, rec.dt, read, None,
         f"the {rec.layout} record '{Path(rec.path).name}'")
 
 
@@ -231,27 +246,24 @@ def _grid(N, per_decade=PER_DECADE):
 def analyse(src):
     """The overlapping Allan deviation of every channel of ``src`` on the whole record:
     dict tau (k,) [s], adev (k, 6) [rad/s, m/s^2], m (k,), N phase points, duration,
-    dt, requested, what. One channel in memory at a time (its increments, then its phase)."""
+    dt, requested, what. One channel in memory at a time: its increments, overwritten by
+    its phase (8 bytes a sample)."""
     from ..core.allan import phase, second_difference_sums
     n, dt = src.n, src.dt
     N = n + 1
     ms = np.asarray(_grid(N), dtype=np.int64)
     adev = np.empty((len(ms), 6))
     sums = np.empty(len(ms))
+    x = np.empty(N)
     for c in range(6):
-        y = src.read(c)
-        if y.shape != (n,):
-            raise ValueError(f"channel {c}: {y.shape} samples, expected ({n},)")
-        bad = np.flatnonzero(~np.isfinite(y))
-        if bad.size:
-            raise InputError(src.what, f"finite increments; {AXES[c]} sample "
-                                                   f"{bad[0]} is {y[bad[0]]}")
-        mean = float(np.mean(y))              # pairwise: no loss of digits
-        x = np.empty(N)
-        phase(y, mean, x)
-        del y
+        y = x[1:]
+        src.read(c, y)
+        if not np.isfinite(y).all():
+            k = int(np.flatnonzero(~np.isfinite(y))[0])
+            raise InputError(src.what, f"finite increments; {AXES[c]} sample {k + 1} is "
+                                       f"{y[k]}")
+        phase(x, float(np.mean(y)))           # the mean: pairwise, no loss of digits
         second_difference_sums(x, ms, sums)
-        del x
         adev[:, c] = np.sqrt(sums / (2.0 * (ms * dt) ** 2 * (N - 2 * ms)))
     return {"tau": ms * dt, "adev": adev, "m": ms, "N": N, "duration": n * dt, "dt": dt,
             "requested": src.requested, "what": src.what}

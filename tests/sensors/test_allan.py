@@ -63,7 +63,9 @@ def test_report_and_plot(tmp_path):
 
 def _source(y, dt):
     """A Source of the (n, 6) increments y."""
-    return allan.Source(y.shape[0], dt, lambda c: np.ascontiguousarray(y[:, c]))
+    def read(c, out):
+        out[:] = y[:, c]
+    return allan.Source(y.shape[0], dt, read)
 
 
 def test_every_tau_on_the_whole_record_matches_allantools():
