@@ -14,16 +14,14 @@ within -10 % of 0.664 B.
 
 ``oadev``: a rins dataset of the navigation preset at rest (``rins run --imu``, the
 stationary scenario, ``--hours`` long at 100 Hz) analysed by ``rins allan DATASET
---json`` in a fresh process (its peak RSS from /usr/bin/time-like ``resource`` figures
-of the child, its wall time), then the same /imu columns given to allantools' ``oadev``
+--json`` in a fresh process (its peak RSS as the process reports it, ``ru_maxrss``, and
+its wall time), then the same /imu columns given to allantools' ``oadev``
 (rates, data_type="freq", at the same taus; its own process, its own peak RSS and wall
 time): the largest relative difference over every tau and channel.
 """
 import argparse
 import json
-import math
 import os
-import resource
 import subprocess
 import sys
 import tempfile
@@ -73,32 +71,24 @@ def presets(seeds):
             tau = res["tau"]
             closed = np.sqrt(allan.model_avar(tau, req)).min() / (ALLAN_FLOOR * req["bias"])
             lo, hi, peak = floor_range(req)
+            interval = f"{r[0][3][0] / req['bias']:.3f}-{r[0][3][1] / req['bias']:.3f}"
             print(f"{name:<14} {allan.AXES[a]:<8} {hours:>3} "
-                  f"{' '.join(f'{x[0]:.3f}' for x in r):<20} "
-                  f"{r[0][3][0] / req['bias']:.3f}-{r[0][3][1] / req['bias']:.3f}":<22} "
+                  f"{' '.join(f'{x[0]:.3f}' for x in r):<20} {interval:<22} "
                   f"{' '.join(f'{x[1]:.4f}' for x in r):<22} {closed:>12.3f}  "
                   f"{lo:.3g}-{hi:.3g} s ({req['model']}, T = {req['T']:g} s, peak {peak:.2f})")
         print(f"  ({name}: {el:.1f} s for the last seed's record and fit)", flush=True)
 
 
 def _child(code):
-    """Run ``code`` in a fresh interpreter: (stdout, wall s, peak RSS MiB of the child)."""
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    """Run ``code`` in a fresh interpreter (cwd: the repository): (stdout, wall s). The
+    code prints its own peak RSS (``resource.getrusage(RUSAGE_SELF).ru_maxrss``)."""
     t0 = time.perf_counter()
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                        cwd=Path(__file__).resolve().parents[1])
     wall = time.perf_counter() - t0
     if r.returncode:
         sys.exit(r.stderr)
-    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    # ru_maxrss of the children is the largest of them: each child below is larger than
-    # the last or its figure is printed by the child itself
-    return r.stdout, wall, max(peak, before) / 1024
-
-
-SELF_RSS = ("import resource, sys; "
-            "print('RSS', resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, "
-            "file=sys.stderr)")
+    return r.stdout, wall
 
 
 def oadev(hours, folder):
@@ -125,7 +115,7 @@ def oadev(hours, folder):
                  "print(json.dumps({'tau': rep['tau_s'], 'adev': rep['adev_si'], 'rc': rc,\n"
                  "  'wall': time.perf_counter() - t0,\n"
                  "  'rss': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))\n")
-    out, wall_ours, _ = _child(ours_code)
+    out, wall_ours = _child(ours_code)
     ours = json.loads(out)
     tau = np.array(ours["tau"])
     np.save(folder / "taus.npy", tau)
@@ -146,7 +136,7 @@ def oadev(hours, folder):
                 "print(json.dumps({'tau': t.tolist(), 'adev': res,\n"
                 "  'wall': time.perf_counter() - t0,\n"
                 "  'rss': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))\n")
-    out, wall_ref, _ = _child(ref_code)
+    out, wall_ref = _child(ref_code)
     ref = json.loads(out)
     a, b = np.array(ours["adev"]), np.array(ref["adev"])
     if a.shape != b.shape or not np.allclose(ref["tau"], tau, rtol=1e-12):

@@ -83,18 +83,18 @@ def main(args):
         if args.channel not in allan.CHANNELS:
             raise bad("--channel", args.channel, f"one of {', '.join(allan.CHANNELS)}")
         if kind != "dataset":
-            raise bad("--channel", args.channel, f"a rins dataset as INPUT; "
-                                f"'{args.scenario}' is a {kind}")
+            raise bad("--channel", args.channel,
+                      f"a rins dataset as INPUT; '{args.scenario}' is a {kind}")
     if kind != "scenario":
         for opt, given in (("--set", args.overrides), ("--duration", args.duration)):
             if given:
                 raise bad(opt, given if isinstance(given, str) else given[0],
-                                    f"a scenario as INPUT ('{args.scenario}' is a {kind}, "
-                                    "analysed whole)")
+                          f"a scenario as INPUT ('{args.scenario}' is a {kind}, analysed "
+                          "whole)")
     if args.layout is not None and (kind == "scenario" or
                                     (kind == "dataset" and args.layout != "rins")):
-        raise bad("--layout", args.layout, f"a record as INPUT; '{args.scenario}' "
-                                                     f"is a {kind}")
+        raise bad("--layout", args.layout,
+                  f"a record as INPUT; '{args.scenario}' is a {kind}")
     out = missing = None
     if args.output is not None:
         out, missing = base.output_path(args.output, force=args.force, suffixes=(".png",),
@@ -124,8 +124,8 @@ def main(args):
         except ScenarioError:
             raise
         except ValueError:
-            raise bad("--layout", args.layout, f"a record layout ({', '.join(LAYOUTS[1:])} "
-                                               "or a layout file)") from None
+            raise bad("--layout", args.layout,
+                      f"a record layout ({', '.join(LAYOUTS[1:])} or a layout file)") from None
         except OSError as e:                # reading the input, not writing: bad input
             raise InputError(args.scenario, f"a readable record ({e.strerror or e})") from None
         src = allan.record_source(rec)

@@ -160,28 +160,28 @@ def dataset_source(path, channel="measured"):
     try:
         with open_dataset(path) as h:
             if not h.has("/imu"):
-                raise InputError(str(path), "a rins dataset with /imu (written by "
-                                    "rins run --imu or output.imu: true); it has none")
+                raise InputError(path, "a rins dataset with /imu (written by rins run "
+                                       "--imu or output.imu: true); it has none")
             for k in names:
                 if not h.has(f"/imu/{k}"):
-                    raise InputError(str(path), f"a dataset with /imu/{k} for "
-                                        f"--channel {channel}")
+                    raise InputError(path, f"a dataset with /imu/{k} for --channel "
+                                           f"{channel}")
             t = h.dataset("/imu/t", "f8", (None,))
             rows = t.shape[0]
             for k in names:
                 h.dataset(f"/imu/{k}", "f8", (rows, 3))
             n = rows - 1                        # row 0, the priming sample, left out
             if n < MIN_SAMPLES:
-                raise InputError(str(path), f"a record of at least {MIN_SAMPLES} "
-                                    f"samples; /imu has {n}")
+                raise InputError(path, f"a record of at least {MIN_SAMPLES} samples; /imu "
+                                       f"has {n}")
             t01 = h.read(t, sel=np.s_[0:2])
             dt = float(t01[1] - t01[0])
             t_end = float(h.read(t, sel=rows - 1))
             if not (dt > 0 and abs(t_end - t01[0] - n * dt) <= 1e-6 * n * dt):
-                raise InputError(str(path), f"/imu/t at a constant interval; it "
-                                    f"goes from {short_repr(float(t01[0]))} to "
-                                    f"{short_repr(t_end)} s in {rows} samples of "
-                                    f"{short_repr(dt)} s")
+                raise InputError(path, f"/imu/t at a constant interval; it goes from "
+                                       f"{short_repr(float(t01[0]))} to "
+                                       f"{short_repr(t_end)} s in {rows} samples of "
+                                       f"{short_repr(dt)} s")
             req = None
             if channel != "true":
                 try:
@@ -189,7 +189,7 @@ def dataset_source(path, channel="measured"):
                 except Exception:       # noqa: BLE001 - an unreadable scenario: no asked lines
                     req = None
     except DatasetFormatError as e:
-        raise InputError(str(path), f"a readable rins dataset ({e})") from None
+        raise InputError(path, f"a readable rins dataset ({e})") from None
 
     def read(c, out):
         sensor, j = divmod(c, 3)
@@ -213,8 +213,9 @@ def record_source(rec):
     """A ``rins.io.imu_record.ImuRecord`` (increments of rins's body, SI)."""
     n = rec.dtheta.shape[0] - 1                 # sample 0 only primes a navigation
     if n < MIN_SAMPLES:
-        raise InputError(str(rec.path), f"a record of at least {MIN_SAMPLES} "
-                                                    f"samples; it has {n}")
+        raise InputError(rec.path, f"a record of at least {MIN_SAMPLES} samples; it "
+                                   f"has {n}")
+
     def read(c, out):
         out[:] = (rec.dtheta if c < 3 else rec.dv)[1:, c % 3]
     return Source(n, rec.dt, read, None,
