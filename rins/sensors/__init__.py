@@ -4,11 +4,13 @@
   terms (bias instability, random walks, turn-on bias, quantization, g-sensitivity,
   scale-factor asymmetry) set up for the kernels of ``rins.core.sensors``, and the
   random streams, one per error source.
-* ``processes``: the exact discrete forms of the Gauss-Markov and random-walk biases and
-  the Allan-variance signature of every term.
+* ``processes``: the exact discrete forms of the Gauss-Markov and random-walk biases, the
+  flicker-like sums (``flicker``, ``flicker_wide``) and the Allan-variance signature of
+  every term.
 * ``presets``: the grade presets of ``imu.preset`` with their sources.
-* ``allan``: the stationary record, the overlapping Allan deviation and its fit
-  (``rins allan``).
+* ``allan``: the sources (a scenario's IMU at rest, a dataset's /imu, a record), the
+  overlapping Allan deviation at every tau of the whole record, its intervals and the
+  fit with its uncertainties (``rins allan``).
 """
 from .model import STREAMS, SensorModel
 
