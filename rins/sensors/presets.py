@@ -9,8 +9,8 @@ Allan analysis. A datasheet tolerance given as +-x (not as 1 sigma) is read as 3
 
 Sources: [MPU] InvenSense MPU-6000/6050 Product Specification rev. 3.4 (2013);
 [ADIS] Analog Devices ADIS16488A data sheet; [KVH] KVH DSP-1750 data sheet;
-[issue] the navigation-grade FOG figures of issue 11 and the paper's 0.005 deg/h
-(Hu et al.); [class] grade figures of Groves, Principles of GNSS, Inertial and Multisensor
+[paper] the paper's 0.005 deg/h gyro bias (Hu et al.), with the angle random walk and
+accelerometer bias of a navigation-grade FOG system from [class]; [class] grade figures of Groves, Principles of GNSS, Inertial and Multisensor
 Integrated Navigation Systems, 2nd ed. (2013), ch. 4.
 """
 
@@ -57,13 +57,13 @@ GRADES = {
                   "turn_on_bias": ("1 mg", "assumed")},
     },
     "navigation": {
-        "about": "navigation grade (the paper's 0.005 deg/h) [issue]",
-        "gyro": {"arw": ("0.002 deg/sqrt(h)", "issue: navigation-grade FOG"),
-                 "bias_instability": ("0.005 deg/h", "issue; the paper's gyro bias"),
+        "about": "navigation grade (the paper's 0.005 deg/h) [paper]",
+        "gyro": {"arw": ("0.002 deg/sqrt(h)", "class: navigation-grade FOG"),
+                 "bias_instability": ("0.005 deg/h", "paper: its gyro bias"),
                  "bias_correlation_time": ("6 h", "assumed; floor over 7 min-12 h"),
                  "turn_on_bias": ("0.005 deg/h", "assumed")},
         "accel": {"vrw": ("5 ug/sqrt(Hz)", "assumed (quartz pendulous class)"),
-                  "bias_instability": ("20 ug", "issue: navigation-grade accelerometer"),
+                  "bias_instability": ("20 ug", "class: navigation-grade accelerometer"),
                   "bias_correlation_time": ("1 h", "assumed; floor over 0.64 s-6 h"),
                   "bias_model": ("flicker_wide", "its VRW meets the floor at 0.14 s"),
                   "turn_on_bias": ("20 ug", "assumed")},
