@@ -27,6 +27,11 @@ Layout (every dataset has ``units``, ``frame`` and ``description`` attributes)::
     /imu/t                [s]             end time of each sample (sample 0 ends at t = 0)
     /imu/dtheta_true, dv_true, dtheta, dv  [rad], [m/s]  s  (n+1, 3) full-rate increments,
                           ideal and as measured (only with output.imu or --imu)
+    /imu/turntable_angles [rad]  s->b     (n+1, 2) outer, inner angles as the encoders read
+                          them at the end of each sample (true + encoder bias + noise;
+                          inner 0 for a one-axis table); written with /imu when the
+                          scenario has a turntable (``has_turntable``); the angles
+                          ``rins mechanize`` reports the body attitude through
     /trajectory_log/t, dlat, dlon, h, heading, pitch, roll [s], [rad], [m]  (L,) and
                           v_n (L, 3) [m/s ENU]: the logged trajectory of trajectory.file as
                           the run read and checked it (attrs path, frame, t0, lat0, lon0);
@@ -119,6 +124,8 @@ _IMU_META = {
     "dv_true": ("m/s", "s", "ideal velocity increments, integral of f^s"),
     "dtheta": ("rad", "s", "measured angle increments (sensor errors applied)"),
     "dv": ("m/s", "s", "measured velocity increments (sensor errors applied)"),
+    "turntable_angles": ("rad", "s->b", "gimbal angles (outer, inner) as the encoders read "
+                                        "them at the end of each sample"),
 }
 # /trajectory_log: the checked log of trajectory.file (rins.io.trajectory_file.TrajectoryLog),
 # SI, ENU and rins's body frame, the rows of the file; what rins filter / mechanize rebuild
@@ -149,6 +156,34 @@ STATE_NAMES = ("lat", "lon", "h", "v_n", "q_s_n", "euler", "turntable_angle", "t
 ERROR_NAMES = ("phi", "dv", "dlat", "dlon", "dh", "euler", "north", "east", "horizontal")
 IMU_NAMES = ("dtheta_true", "dv_true", "dtheta", "dv")
 _WIDTH = {"v_n": 3, "q_s_n": 4, "euler": 3, "turntable_angles": 2, "phi": 3, "dv": 3}
+
+
+def has_turntable(tt):
+    """True when the IMU is not fixed to the body: a scheme other than none, a fixed
+    table angle or encoder errors (a ``TurntableConfig``)."""
+    return bool(tt.scheme != "none" or tt.start_angle != 0.0 or tt.encoder_bias.any()
+                or tt.encoder_noise.any())
+
+
+def table_encoders(sc):
+    """None for a scenario without a turntable, else readings(k_first, n) -> (n, 2) [rad]:
+    the encoders' readings at samples k_first .. k_first + n - 1, the ones the run's
+    navigation reads at its output rows (``rins.truth.turntable.Turntable.encoder_readings``;
+    a closed-form truth has no encoder errors, its angles are the scheme's)."""
+    if not has_turntable(sc.turntable):
+        return None
+    from .truth.turntable import from_config
+    tt = from_config(sc.turntable.config())
+    every, dt = sc.output_every, sc.dt
+    step = every * dt
+
+    def readings(k_first, n):
+        k = np.arange(k_first, k_first + n)
+        # an output row's time as the run's rows compute it (row j at j * step), so
+        # that the angles of the output samples are the bits its navigation used
+        t = np.where(k % every == 0, (k // every) * step, k * dt)
+        return tt.encoder_readings(t, k, sc.seed)
+    return readings
 
 
 class OutputExists(FileExistsError):
@@ -388,6 +423,7 @@ class DatasetWriter:
         self._writer = None
         self._cols = {}
         self._finished = False
+        self._table = None
 
     def __enter__(self):
         check_writable(self.path, self.force)
@@ -425,7 +461,9 @@ class DatasetWriter:
         groups = [("truth", STATE_NAMES, _STATE_META), ("nav", STATE_NAMES, _STATE_META),
                   ("error", ERROR_NAMES, _ERROR_META)]
         if self.imu:
-            groups.append(("imu", IMU_NAMES, _IMU_META))
+            self._table = table_encoders(sc)
+            groups.append(("imu", IMU_NAMES + (("turntable_angles",) if self._table
+                                                else ()), _IMU_META))
         for gname, names, meta in groups:
             g = self._f.create_group(gname, track_order=False)
             n = sc.n_steps + 1 if gname == "imu" else n_out
@@ -433,8 +471,10 @@ class DatasetWriter:
             t.make_scale("t")
             scales = {}
             for name in names:
-                dim = "xyz" if gname == "imu" else _SECOND_DIM.get(name)
-                tail = (3,) if gname == "imu" else ((_WIDTH[name],) if name in _WIDTH else ())
+                dim = _SECOND_DIM.get(name)
+                tail = (_WIDTH[name],) if name in _WIDTH else ()
+                if gname == "imu" and name in IMU_NAMES:
+                    dim, tail = "xyz", (3,)
                 ds = self._new(g, name, n, tail, meta[name])
                 ds.dims[0].attach_scale(t)
                 if dim is not None:
@@ -533,6 +573,8 @@ class DatasetWriter:
         cols["imu", "t"].append(np.arange(k_first, k_first + n) * self.scenario.dt)
         for name, a in zip(IMU_NAMES, (dtheta_true, dv_true, dtheta, dv)):
             cols["imu", name].append(a)
+        if self._table:
+            cols["imu", "turntable_angles"].append(self._table(k_first, n))
 
     def add_group(self, gname, t, series):
         """A further output-rate group written whole (e.g. ``rins filter``'s /sigma): t

@@ -49,7 +49,11 @@ from .simulation import DEFAULT_CHUNK, BaroFeed, Navigator, _OutputRows, build_t
 
 INIT_KINDS = {"lat": "angle", "lon": "angle", "h": "length", "heading": "angle",
               "pitch": "angle", "roll": "angle", "vE": "velocity", "vN": "velocity",
-              "vU": "velocity"}
+              "vU": "velocity", "velocity": "velocity"}
+VELOCITY = ("vE", "vN", "vU")
+# the table's maximum rate for the check of a record's angle steps: this factor times the
+# scenario scheme's peak rate (a real table overshoots its command a little)
+TABLE_RATE_MARGIN = 1.5
 # the navigation block of a record without a scenario: a moving vehicle's (the
 # defaults "auto" choose for one in rins.config.scenario)
 MOVING_NAVIGATION = {"vertical": "free", "algorithm": "ignagni", "midpoint": True}
@@ -59,6 +63,9 @@ def parse_init(items):
     """{name: SI value} of ``--init`` items 'lat=30 deg' (ScenarioError on '--init')."""
     out = {}
     for item in items or ():
+        if item.strip() == "at-rest":
+            out.update(dict.fromkeys(VELOCITY, 0.0))
+            continue
         if "=" not in item:
             raise ScenarioError("--init", item, "KEY=VALUE with KEY one of "
                                                 f"{', '.join(INIT_KINDS)}, e.g. 'lat=30 deg'")
@@ -66,6 +73,11 @@ def parse_init(items):
         if k not in INIT_KINDS:
             raise ScenarioError("--init", item, f"a key of {', '.join(INIT_KINDS)}")
         out[k] = parse_quantity(v, INIT_KINDS[k], f"--init {k}")
+        if k == "velocity":
+            if out.pop(k) != 0.0:
+                raise ScenarioError("--init velocity", v, "0 m/s (a start at rest); give vE, "
+                                    "vN and vU for a moving start")
+            out.update(dict.fromkeys(VELOCITY, 0.0))
         if k == "lat" and not abs(out[k]) <= MAX_LATITUDE:
             raise ScenarioError(f"--init {k}", v, "a latitude within +-89.99 deg (the "
                                 "navigation frame is undefined at the poles)")
@@ -74,8 +86,10 @@ def parse_init(items):
     return out
 
 
-def _apply_init(state, init, truth0, ref):
-    """The state (in place) with the quantities of ``init`` replacing the reference's."""
+def _apply_init(state, init, truth0, ref, q_s_b0=None):
+    """The state (in place) with the quantities of ``init`` replacing the reference's;
+    q_s_b0: the table attitude at sample 0 the body's attitude goes through (default the
+    truth's)."""
     if not init:
         return state
     if "lat" in init:
@@ -92,7 +106,8 @@ def _apply_init(state, init, truth0, ref):
         e = [float(x[0]) for x in euler_from_quat(truth0["q_b_n"][:1])]
         e = [init.get(k, e[i]) for i, k in enumerate(("heading", "pitch", "roll"))]
         q_b_n = quat_from_dcm(dcm_from_euler(*e))
-        q_s_b = quat_multiply(quat_conj(truth0["q_b_n"][0]), truth0["q_s_n"][0])
+        q_s_b = quat_multiply(quat_conj(truth0["q_b_n"][0]), truth0["q_s_n"][0]) \
+            if q_s_b0 is None else q_s_b0
         state[0:4] = quat_multiply(q_b_n, q_s_b)
     return state
 
@@ -171,12 +186,34 @@ def _open_dataset(path):
 
 
 def _imu_datasets(h, path, n_rows):
-    """/imu/dtheta and /imu/dv of the open dataset ``h``, checked: float64 (n_rows, 3)."""
+    """/imu/dtheta and /imu/dv of the open dataset ``h``, checked: float64 (n_rows, 3),
+    and /imu/turntable_angles (n_rows, 2) or None (a dataset without a turntable)."""
     from .dataset import DatasetFormatError
     try:
-        return tuple(h.dataset(f"/imu/{k}", "f8", (n_rows, 3)) for k in ("dtheta", "dv"))
+        out = tuple(h.dataset(f"/imu/{k}", "f8", (n_rows, 3)) for k in ("dtheta", "dv"))
+        ang = h.dataset("/imu/turntable_angles", "f8", (n_rows, 2)) \
+            if h.has("/imu/turntable_angles") else None
+        return out + (ang,)
     except DatasetFormatError as e:
         raise _record_error(path, e) from None
+
+
+class _StoredAngles:
+    """A dataset's truth with its stored encoder readings (/imu/turntable_angles at the
+    output samples, ``angles`` (n_out, 2)) in q_s_b_measured: the body attitude of the
+    navigation goes through the angles the dataset holds."""
+
+    def __init__(self, truth, tt, angles, dt, every):
+        self.truth, self.tt, self.angles, self.dt, self.every = truth, tt, angles, dt, every
+
+    def __getattr__(self, name):             # the vehicle (a baro stream's) and the rest
+        return getattr(self.truth, name)
+
+    def states(self, t):
+        st = self.truth.states(t)
+        a = self.angles[np.rint(t / (self.dt * self.every)).astype(np.int64)]
+        st["q_s_b_measured"] = self.tt.q_s_b_nominal(a[:, 0], a[:, 1])
+        return st
 
 
 def _dataset(path, scenario, overrides, init):
@@ -208,7 +245,13 @@ def _dataset(path, scenario, overrides, init):
             raise ScenarioError(KEY, str(path), f"an /imu of {n_rows} samples for its "
                                                 f"scenario; it has "
                                                 f"{h.file['imu/dv'].shape[0]}")
-        _imu_datasets(h, path, n_rows)
+        has_angles = _imu_datasets(h, path, n_rows)[2] is not None
+        q_s_b0 = None
+        if has_angles and init and any(k in init for k in ("heading", "pitch", "roll")):
+            from .truth.turntable import from_config
+            a0 = np.asarray(h.read(h.dataset("/imu/turntable_angles", "f8", (n_rows, 2)),
+                                   sel=0), dtype=float)
+            q_s_b0 = from_config(sc.turntable.config()).q_s_b_nominal(a0[0], a0[1])
     if n_rows < sc.navigation.samples + 1:
         raise ScenarioError(KEY, str(path), "a record of at least one update")
     truth, earth = build_truth(sc)
@@ -216,12 +259,25 @@ def _dataset(path, scenario, overrides, init):
     ref = np.array([sc.site.latitude, sc.site.longitude, sc.site.height])
     truth0 = truth.states(np.zeros(1))
     state = initial_state(earth, truth0, sc.navigation.initial_errors, ref)
-    _apply_init(state, init, truth0, ref)
+    _apply_init(state, init, truth0, ref, q_s_b0)
 
     def run(sink=None, progress=False):
         # opened again (and checked again: the file may have changed meanwhile)
         with _open_dataset(path) as h:
-            th_ds, dv_ds = _imu_datasets(h, path, n_rows)
+            th_ds, dv_ds, ang_ds = _imu_datasets(h, path, n_rows)
+            out_truth = truth
+            if ang_ds is not None:
+                from .truth.turntable import from_config
+                every = sc.output_every
+                try:
+                    ang = np.asarray(h.read(ang_ds, sel=np.s_[::every]), dtype=float)
+                except DatasetFormatError as e:
+                    raise _record_error(path, e) from None
+                if not np.isfinite(ang).all():
+                    raise ScenarioError(KEY, str(path), "finite angles in "
+                                                        "/imu/turntable_angles")
+                out_truth = _StoredAngles(truth, from_config(sc.turntable.config()), ang,
+                                          sc.dt, every)
 
             def rows(ds, sel):
                 try:
@@ -229,7 +285,7 @@ def _dataset(path, scenario, overrides, init):
                 except DatasetFormatError as e:
                     raise _record_error(path, e) from None
             th0, dv0 = rows(th_ds, 0), rows(dv_ds, 0)
-            return _navigate(sc, truth, earth, state.copy(),
+            return _navigate(sc, out_truth, earth, state.copy(),
                              lambda k, c: (rows(th_ds, np.s_[k:k + c]),
                                            rows(dv_ds, np.s_[k:k + c])),
                              (th0, dv0), sink, progress=progress, baro=True)
@@ -238,10 +294,12 @@ def _dataset(path, scenario, overrides, init):
 
 class _RecordTruth:
     """A record's reference as the ``Truth`` the output rows read (``states`` only): the
-    reference rows at the output times (NaN where it has none), s = b, no turntable."""
+    reference rows at the output times (NaN where it has none); the table angles of the
+    output samples (``table.at``: the record's or the scheme's commanded; zero without a
+    table) as turntable_angles and q_s_b_measured, q_s_n = q_b_n q_s_b of them."""
 
-    def __init__(self, rec, site):
-        self.rec, self.site = rec, site
+    def __init__(self, rec, site, table=None):
+        self.rec, self.site, self.table = rec, site, table
         log = rec.reference
         self.times = None if log is None else log.t + (log.t0 - rec.t0)
 
@@ -264,25 +322,173 @@ class _RecordTruth:
                 out["v_n"][on] = log.v_n[j]
             out["q_b_n"][on] = quat_from_dcm(dcm_from_euler(log.heading[j], log.pitch[j],
                                                             log.roll[j]))
-        out["q_s_n"] = out["q_b_n"].copy()
-        out["turntable_angles"] = np.zeros((n, 2))
-        out["q_s_b_measured"] = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
+        if self.table is None:
+            out["q_s_n"] = out["q_b_n"].copy()
+            out["turntable_angles"] = np.zeros((n, 2))
+            out["q_s_b_measured"] = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
+        else:
+            ang = self.table.at(np.rint(t / self.rec.dt).astype(np.int64))
+            q_sb = self.table.q_s_b(ang)
+            out["turntable_angles"] = ang
+            out["q_s_b_measured"] = q_sb
+            out["q_s_n"] = quat_multiply(out["q_b_n"], q_sb)
         return out
 
 
-def _record(path, layout, scenario, overrides, init):
-    """A gnss-ins-sim, PSINS or CSV record (module docstring): (scenario, run, record)."""
-    rec = read_record(path, layout)
+class _Table:
+    """The turntable of a record: the attitude C_s^b it reports the body through, from the
+    record's angles (source 'record') or the scheme's commanded ones ('commanded').
+    tt: the scenario's ``Turntable`` (its axes); inner: the inner angle is used (a
+    two-axis record or table). ``at(k)``: the angles (N, 2) [rad] of samples k; a
+    record's are those of the output samples, kept as the samples are read (``keep``)."""
+
+    def __init__(self, tt, source, dt, every, n_out, inner):
+        self.tt, self.source, self.dt, self.every = tt, source, dt, every
+        self.inner = inner
+        self.kept = np.zeros((n_out, 2)) if source == "record" else None
+
+    def keep(self, k, ang):
+        """Samples k .. k + len(ang) - 1 read: keep the angles of the output samples."""
+        if self.kept is None or ang is None:
+            return
+        e = self.every
+        first = -(-k // e) * e
+        rows = np.arange(first, k + ang.shape[0], e)
+        self.kept[rows // e] = ang[rows - k]
+
+    def at(self, k):
+        if self.kept is not None:
+            return self.kept[k // self.every]
+        a, b = self.tt.angles(k * self.dt)
+        return np.column_stack([a, b])
+
+    def q_s_b(self, ang):
+        tt = self.tt
+        q = tt._q_axis(tt.outer_axis, ang[:, 0])
+        if not self.inner:
+            return q
+        return quat_multiply(q, tt._q_axis(tt.inner_axis, ang[:, 1]))
+
+
+class _Sequential:
+    """The record's samples served in order (``take(c)``: the next c samples), whatever
+    the blocks it is read in; the table angles handed to ``table.keep`` as they pass."""
+
+    def __init__(self, rec, table):
+        self.it, self.table = rec.blocks(), table
+        self.parts, self.have, self.k = [], 0, 0
+
+    def take(self, c):
+        while self.have < c:
+            blk = next(self.it)
+            self.parts.append(blk)
+            self.have += blk[0].shape[0]
+        out = []
+        for j in range(3):
+            if self.parts[0][j] is None:
+                out.append(None)
+                continue
+            a = np.concatenate([p[j] for p in self.parts]) if len(self.parts) > 1 \
+                else self.parts[0][j]
+            out.append(a)
+        th, dv, ang = (None if a is None else a[:c] for a in out)
+        rest = tuple(None if a is None else a[c:] for a in out)
+        self.have -= c
+        self.parts = [rest] if self.have else []
+        if self.table is not None:
+            self.table.keep(self.k, ang)
+        self.k += c
+        return np.ascontiguousarray(th), np.ascontiguousarray(dv), ang
+
+
+def _scheme_turntable(extra, overrides, no_table):
+    """(TurntableConfig, Turntable) of the --scenario's turntable block with the
+    overrides on it (the body-fixed default without one, or with --turntable none)."""
+    from .truth.turntable import from_config
+    raw = {"name": "probe", "imu_rate": "100 Hz", "duration": "1 s"}
+    if "turntable" in extra and not no_table:
+        raw["turntable"] = extra["turntable"]
+    ov = [o for o in overrides or () if o.split("=", 1)[0].strip().startswith("turntable")]
+    cfg = parse_scenario(yaml.safe_dump(raw), () if no_table else ov).turntable
+    return cfg, from_config(cfg.config())
+
+
+def _resolved_navigation(scenario, extra):
+    """The navigation block for a record: the moving vehicle's without a scenario file;
+    the file's own, its 'auto' choices (algorithm, samples, midpoint) made as for the
+    scenario itself (they depend on its motion, which a record does not carry)."""
+    if "navigation" not in extra:
+        return dict(MOVING_NAVIGATION)
+    nav = dict(extra["navigation"] or {})
+    auto = [k for k in ("algorithm", "samples", "midpoint") if nav.get(k, "auto") == "auto"]
+    if auto:
+        from .config import load_scenario
+        full = load_scenario(scenario).navigation
+        for k in auto:
+            nav[k] = getattr(full, k)
+    return nav
+
+
+def _peak_rate(tt):
+    sch = tt.scheme
+    if sch.is_continuous:
+        return abs(sch.moves[0]["rate"])
+    return max((abs(m.get("rate", 0.0)) for m in sch.moves), default=0.0)
+
+
+def _check_steps(path, angles, dt, max_rate, noise, names=("outer", "inner")):
+    """A record's table angles step at most max_rate dt (+ 6 sqrt(2) sigma of the
+    encoders' noise) between samples, modulo a turn (ScenarioError, one line)."""
+    step = np.abs(np.angle(np.exp(1j * np.diff(angles, axis=0))))
+    limit = max_rate * dt + 6.0 * math.sqrt(2.0) * np.asarray(noise)
+    over = np.argwhere(step > limit + 1e-12)
+    if over.size:
+        i, j = over[0]
+        raise ScenarioError(KEY, str(path), f"table angles that step at most max_rate dt = "
+                            f"{math.degrees(limit[j]):.6g} deg a sample (max_rate "
+                            f"{math.degrees(max_rate):.6g} deg/s); column '{names[j]}' steps "
+                            f"{math.degrees(step[i, j]):.6g} deg from sample {i} to {i + 1} "
+                            f"(in '{Path(path).name}')")
+
+
+def _record(path, layout, scenario, overrides, init, turntable=None):
+    """A gnss-ins-sim, PSINS, CSV, HDF5 or layout-file record (module docstring):
+    (scenario, run, record, note)."""
+    from .dataset import has_turntable
+    from .io.layout import DEFAULT_MAX_TABLE_RATE, is_layout_file
+    from .io.imu_record import read_layout_record
     extra = _scenario_raw(scenario)
-    n_rows = rec.dtheta.shape[0]
+    no_table = turntable == "none"
+    tcfg, tt = _scheme_turntable(extra, overrides, no_table)
+    scheme_rate = _peak_rate(tt)
+    max_rate = TABLE_RATE_MARGIN * scheme_rate if scheme_rate > 0 else DEFAULT_MAX_TABLE_RATE
+    noise = np.asarray(tcfg.encoder_noise, dtype=float)
+    if is_layout_file(layout):
+        rec = read_layout_record(path, layout, stream=True, max_rate=max_rate, noise=noise)
+        has_angles = rec.has_angles
+    else:
+        rec = read_record(path, layout)
+        has_angles = rec.angles is not None
+        if has_angles:
+            _check_steps(path, rec.angles, rec.dt, max_rate, noise)
+    if no_table and has_angles:
+        raise ScenarioError("--turntable", "none", "a record without table angles (this "
+                            "one has them: its IMU turns on a table)")
+    n_rows = rec.n
     raw = {"name": Path(path).stem or "record", "imu_rate": f"{1.0 / rec.dt!r} Hz"}
     if "earth" in extra:
         raw["earth"] = extra["earth"]
-    raw["navigation"] = extra.get("navigation", MOVING_NAVIGATION)
+    if "turntable" in extra and not no_table:
+        raw["turntable"] = extra["turntable"]
+    if no_table:
+        overrides = [o for o in overrides or ()
+                     if not o.split("=", 1)[0].strip().startswith("turntable")]
+    raw["navigation"] = _resolved_navigation(scenario, extra)
     raw["output"] = {"rate": (extra.get("output") or {}).get("rate", "1 Hz")}
     # the samples after sample 0, cut to whole output intervals (the sample interval as
     # the scenario rounds it, from a one-sample probe)
     probe = parse_scenario(yaml.safe_dump({**raw, "duration": f"{rec.dt!r} s",
+                                           "navigation": {}, "turntable": {},
                                            "output": {"rate": raw["imu_rate"]}}))
     every = int(round(probe.imu_rate / _out_rate(raw, overrides)))
     n = (n_rows - 1) // every * every
@@ -307,29 +513,63 @@ def _record(path, layout, scenario, overrides, init):
         raise ScenarioError("--init", ", ".join(f"{k}=?" for k in missing),
                             "the initial " + ", ".join(missing) + " (the record has no "
                             "reference at its first sample)")
+    missing = [k for k in VELOCITY if k not in start]
+    if missing:
+        # never a silent 0 m/s: a car at 10 m/s started at rest is 5.9 km off in 10 min
+        raise ScenarioError("--init", ", ".join(f"{k}=?" for k in missing),
+                            "the initial velocity " + ", ".join(missing) + " (the record "
+                            "has no reference velocity at its first sample): give "
+                            "--init 'vE=... m/s' for each, or --init at-rest "
+                            "(--init 'velocity=0 m/s') for a start at rest")
     raw["site"] = {"latitude": f"{float(start['lat'])!r} rad",
                    "longitude": f"{float(start['lon'])!r} rad",
                    "height": f"{float(start['h'])!r} m"}
     raw["attitude"] = {k: f"{float(start[k])!r} rad" for k in ("heading", "pitch", "roll")}
     raw["duration"] = f"{n * probe.dt!r} s"
     sc = parse_scenario(yaml.safe_dump(raw, sort_keys=False), overrides, source=str(path))
+    note = None
+    table = None
+    if has_angles:
+        inner = bool(tt.scheme.moves_inner or (rec.angles is not None and
+                                               np.any(rec.angles[:, 1] != 0.0))
+                     or (rec.stream is not None and len(rec.stream.layout.table[0]) == 2))
+        table = _Table(tt, "record", sc.dt, sc.output_every, sc.n_out, inner)
+    elif has_turntable(sc.turntable):
+        table = _Table(tt, "commanded", sc.dt, sc.output_every, sc.n_out,
+                       tt.scheme.moves_inner)
+        note = (f"the record has no table angles: the IMU turns with the scenario's "
+                f"commanded turntable (scheme {sc.turntable.scheme}); give outer/inner "
+                f"columns for the measured angles, or --turntable none for a body-fixed IMU")
+    elif no_table and "turntable" in extra:
+        note = "--turntable none: the IMU is body-fixed (the scenario's turntable is not used)"
+    if sc.navigation.lever_arm_compensation and np.any(sc.turntable.lever_arm) and \
+            table is not None:
+        raise ScenarioError("navigation.lever_arm_compensation", True,
+                            "false for an imported record (its increments are taken as "
+                            "compensated by the system that logged them)")
     earth = _earth.from_scenario(sc.earth)
-    truth = _RecordTruth(rec, sc.site)
+    truth = _RecordTruth(rec, sc.site, table)
     ref = np.array([sc.site.latitude, sc.site.longitude, sc.site.height])
-    v = np.array([start.get(k, 0.0) for k in ("vE", "vN", "vU")], dtype=float)
+    v = np.array([start[k] for k in VELOCITY], dtype=float)
     q_b_n = quat_from_dcm(dcm_from_euler(sc.attitude.heading, sc.attitude.pitch,
                                          sc.attitude.roll))
-    truth0 = {"q_s_n": q_b_n[None], "q_b_n": q_b_n[None], "v_n": v[None],
-              "dlat": np.zeros(1), "dlon": np.zeros(1), "h": np.array([sc.site.height])}
-    state = initial_state(earth, truth0, sc.navigation.initial_errors, ref)
-    th, dv = rec.dtheta, rec.dv
 
     def run(sink=None, progress=False):
-        return _navigate(sc, truth, earth, state.copy(),
-                         lambda k, c: (np.ascontiguousarray(th[k:k + c]),
-                                       np.ascontiguousarray(dv[k:k + c])),
-                         (th[0].copy(), dv[0].copy()), sink, progress=progress)
-    return sc, run, rec
+        seq = _Sequential(rec, table)
+        th0, dv0, ang0 = seq.take(1)
+        # --init's attitude is the body's: the IMU's follows from the angles at sample 0
+        q_s_n = q_b_n if table is None else \
+            quat_multiply(q_b_n, table.q_s_b(table.at(np.zeros(1, dtype=np.int64))))
+        truth0 = {"q_s_n": np.atleast_2d(q_s_n), "q_b_n": q_b_n[None], "v_n": v[None],
+                  "dlat": np.zeros(1), "dlon": np.zeros(1), "h": np.array([sc.site.height])}
+        state = initial_state(earth, truth0, sc.navigation.initial_errors, ref)
+
+        def source(k, c):
+            th, dv, _ = seq.take(c)
+            return th, dv
+        return _navigate(sc, truth, earth, state, source, (th0[0].copy(), dv0[0].copy()),
+                         sink, progress=progress)
+    return sc, run, rec, note
 
 
 def _out_rate(raw, overrides):
@@ -339,27 +579,38 @@ def _out_rate(raw, overrides):
     return parse_quantity(raw["output"]["rate"], "frequency", "output.rate")
 
 
-def prepare_record(path, *, scenario=None, overrides=(), init=None, layout=None):
+def prepare_record(path, *, scenario=None, overrides=(), init=None, layout=None,
+                   turntable=None):
     """Read the record at ``path`` and set up its navigation (module docstring: initial
-    state, sample 0, algorithm): returns (``Scenario`` of the output, run, has_reference)
-    with run(sink=None, progress=False) -> ``Result`` (a sink as ``simulate``'s receives
-    the output blocks). scenario: a scenario file whose navigation block (earth and
-    output too, for records other than rins datasets) is used; overrides: ``key=value``
-    items on the scenario; init: {name: SI value} (``parse_init``); layout: one of
-    ``rins.io.imu_record.LAYOUTS`` (None: detected)."""
+    state, sample 0, algorithm, table angles): returns (``Scenario`` of the output, run,
+    has_reference) with run(sink=None, progress=False) -> ``Result`` (a sink as
+    ``simulate``'s receives the output blocks) and ``run.note``: None or the one line
+    that says which table attitude is used when the record carries no angles. scenario:
+    a scenario file whose navigation block (earth, output and turntable too, for records
+    other than rins datasets) is used; overrides: ``key=value`` items on the scenario;
+    init: {name: SI value} (``parse_init``); layout: one of
+    ``rins.io.imu_record.LAYOUTS`` or a layout file's path (None: detected); turntable:
+    None, or 'none' for a body-fixed IMU whatever the scenario's turntable."""
     from .io.imu_record import detect_layout
-    layout = layout or detect_layout(path)
+    from .io.layout import is_layout_file
+    if not is_layout_file(layout):
+        layout = layout or detect_layout(path)
     if layout == "rins":
+        if turntable == "none":
+            raise ScenarioError("--turntable", "none", "a record other than a rins dataset "
+                                "(a dataset's own scenario says where its IMU turns)")
         sc, run = _dataset(path, scenario, overrides, init)
+        run.note = None
         return sc, run, True
-    sc, run, rec = _record(path, layout, scenario, overrides, init)
+    sc, run, rec, note = _record(path, layout, scenario, overrides, init, turntable)
+    run.note = note
     return sc, run, rec.reference is not None
 
 
 def mechanize_record(path, *, scenario=None, overrides=(), init=None, layout=None,
-                     sink=None, progress=False):
+                     turntable=None, sink=None, progress=False):
     """Navigate the record at ``path`` (``prepare_record``'s arguments; module docstring):
     returns (``Result``, has_reference)."""
     sc, run, has_ref = prepare_record(path, scenario=scenario, overrides=overrides,
-                                      init=init, layout=layout)
+                                      init=init, layout=layout, turntable=turntable)
     return run(sink=sink, progress=progress), has_ref

@@ -172,8 +172,20 @@ def test_csv_record_without_reference_needs_init(tmp_path, run_cli):
         r = run_cli("mechanize", p, "-o", tmp_path / "o.h5", *init, *bad)
         assert r.returncode == 2 and r.stderr.count("\n") == 1 and phrase in r.stderr, r.stderr
         assert not (tmp_path / "o.h5").exists()
+    # no velocity: never a silent 0 m/s (the record has no reference velocity)
     r = run_cli("mechanize", p, "-o", tmp_path / "o.h5", "--init", "lat=30 deg",
                 "--init", "pitch=0 deg", *init)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+    assert "vE, vN, vU" in r.stderr and "at-rest" in r.stderr, r.stderr
+    r = run_cli("mechanize", p, "-o", tmp_path / "o.h5", "--init", "lat=30 deg",
+                "--init", "pitch=0 deg", "--init", "vE=0 m/s", *init)
+    assert r.returncode == 2 and "vN, vU" in r.stderr and "vE=?" not in r.stderr, r.stderr
+    r = run_cli("mechanize", p, "-o", tmp_path / "o.h5", "--init", "lat=30 deg",
+                "--init", "pitch=0 deg", "--init", "velocity=1 m/s", *init)
+    assert r.returncode == 2 and "--init velocity" in r.stderr, r.stderr
+    assert not (tmp_path / "o.h5").exists()
+    r = run_cli("mechanize", p, "-o", tmp_path / "o.h5", "--init", "lat=30 deg",
+                "--init", "pitch=0 deg", "--init", "velocity=0 m/s", *init)
     assert r.returncode == 0, r.stderr
     with h5py.File(tmp_path / "o.h5") as f:
         assert f["nav/t"].shape == (3,) and np.isnan(f["error/dh"][()]).all()

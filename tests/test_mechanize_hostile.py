@@ -48,7 +48,7 @@ def test_mechanize_hdf5_record_refuses(record, tmp_path, capsys, cls):
     inputs = {bad: digest(bad)}
     status = main(["mechanize", str(bad), "--layout", "hdf5", "--init", "lat=30 deg",
                    "--init", "lon=108 deg", "--init", "h=0 m", "--init", "heading=0 deg",
-                   "--init", "pitch=0 deg", "--init", "roll=0 deg", "-o", str(out), "-q"])
+                   "--init", "pitch=0 deg", "--init", "roll=0 deg", "--init", "at-rest", "-o", str(out), "-q"])
     phrase = {"missing": "a dataset '/dv_x'", "wrong shape": "datasets of one length",
               "wrong dtype": "numbers, got values of type"}.get(cls)
     assert_refused(status, capsys.readouterr().err, cls, tmp_path, inputs, out, phrase)
@@ -58,7 +58,7 @@ def test_mechanize_reads_the_good_files(base, record, tmp_path):
     assert main(["mechanize", str(base), "-o", str(tmp_path / "m.h5"), "-q"]) == 0
     assert main(["mechanize", str(record), "--layout", "hdf5", "--init", "lat=30 deg",
                  "--init", "lon=108 deg", "--init", "h=0 m", "--init", "heading=0 deg",
-                 "--init", "pitch=0 deg", "--init", "roll=0 deg",
+                 "--init", "pitch=0 deg", "--init", "roll=0 deg", "--init", "at-rest",
                  "-o", str(tmp_path / "m2.h5"), "-q"]) == 0
     with h5py.File(tmp_path / "m2.h5") as f:
         assert np.isfinite(f["nav/lat"][()]).all()

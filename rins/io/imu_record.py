@@ -27,13 +27,22 @@ Layouts (docs/motion.md, "Navigating a record"):
   ``units`` attribute, or with PSINS's arrays ``imu`` and ``avp`` (a MATLAB v7.3 .mat
   file saved from PSINS is one: MATLAB stores the arrays transposed, both orientations
   are read).
+* a layout file (``--layout FILE.yaml``, ``rins.io.layout``): the user's own columns,
+  units and body axes of a CSV or an HDF5 file, read in blocks (any length).
+
+Table angles: the ``csv`` layout's optional columns ``outer`` and ``inner`` (an angle unit
+in brackets; ``inner`` only with ``outer``), the ``hdf5`` layout's datasets of the same
+names, a layout file's ``table`` columns: the turntable's measured angles at the end of each
+sample (the increments are then of the IMU frame s), in the scenario's convention
+(docs/schemes.md), ``ImuRecord.angles``.
 
 Rates are point values at the row times; the increment of sample k is their trapezoid
 over (t_{k-1}, t_k] (error -dt^3/12 times the rate's second derivative per sample; over a
 record it amounts to an attitude error of about dt^2/12 |d omega/dt|, docs/motion.md).
 Sample 0 is the first row: it only primes the two-sample algorithms (a rate record's
 sample 0 is its first rate times dt), and navigation starts at its time, t = 0.
-Increments and rates are in the body frame b = s (no turntable).
+Without table angles the increments and rates are of the body frame b = s (no
+turntable), unless ``rins mechanize --scenario`` gives one (its commanded angles).
 """
 import re
 from dataclasses import dataclass
@@ -68,10 +77,34 @@ class ImuRecord:
     reference: object = None
     rates: bool = False
     t0: float = 0.0
+    angles: np.ndarray = None
+    stream: object = None
+
+    @property
+    def n(self):
+        """Samples of the record (sample 0 included)."""
+        return self.stream.n if self.stream is not None else self.dtheta.shape[0]
+
+    def blocks(self, size=1 << 16):
+        """(dtheta, dv, angles or None) of the samples in order, in blocks of at most
+        ``size`` rows (a streamed record's as the file is read)."""
+        if self.stream is not None:
+            yield from self.stream.iter_blocks()
+            return
+        for a in range(0, self.n, size):
+            yield (self.dtheta[a:a + size], self.dv[a:a + size],
+                   None if self.angles is None else self.angles[a:a + size])
 
 
 def _fail(path, expected):
     raise ScenarioError(KEY, str(path), f"{expected} (in '{Path(path).name}')")
+
+
+#: the layouts named in the message of a file that fits none
+FITS_NONE = ("a file that fits one of the built-in layouts (a rins dataset with /imu; a "
+             "gnss-ins-sim or PSINS folder; a bracketed-unit CSV 't [s],wx [deg/s],...,az "
+             "[m/s^2]' or 't [s],dtheta_x [rad],...,dv_z [m/s]'; an HDF5 file of those names), "
+             "or describe its columns with --layout FILE.yaml (docs/motion.md)")
 
 
 def detect_layout(path):
@@ -130,7 +163,8 @@ def _check_times(path, t, where="line", first=2):
         i = bad[0] + 1
         _fail(path, f"a constant sample interval ({dt:.9g} s); {where} {i + first} comes "
                     f"{d[i - 1]:.9g} s after the one before")
-    return dt
+    # the mean interval: the rounding of each printed time averages out
+    return float((t[-1] - t[0]) / (t.shape[0] - 1))
 
 
 def _finite(path, name, a, where="line", first=2):
@@ -272,6 +306,7 @@ def _psins(path, p, imu, q, avp):
 
 _INCREMENTS = ("dtheta_x", "dtheta_y", "dtheta_z", "dv_x", "dv_y", "dv_z")
 _RATES = ("wx", "wy", "wz", "ax", "ay", "az")
+_TABLE = ("outer", "inner")
 
 
 def read_csv_record(path):
@@ -280,12 +315,16 @@ def read_csv_record(path):
     with open(path, encoding="utf-8", errors="replace") as f:
         header = f.readline()
     names = [re.split(r"\s*\[", c.strip())[0] for c in header.split(",")]
+    if "[" not in header or not ({"wx", "dtheta_x"} & set(names)):
+        # not the bracketed-unit CSV at all (e.g. 'time,gyro_x,...'): say what is read
+        _fail(path, f"{FITS_NONE}; its header is '{' '.join(header.split())[:120]}'")
     group = _RATES if "wx" in names else _INCREMENTS
     ref_req, ref_opt = FRAMES["enu"]
     kinds = dict(zip(_INCREMENTS, ["angle"] * 3 + ["velocity"] * 3))
     kinds.update(zip(_RATES, ["angular_rate"] * 3 + ["acceleration"] * 3))
-    cols = read_csv_columns(path, KEY, ("t",) + group, tuple(ref_req[1:]) + tuple(ref_opt),
-                            kinds)
+    kinds.update(outer="angle", inner="angle")
+    cols = read_csv_columns(path, KEY, ("t",) + group,
+                            tuple(ref_req[1:]) + tuple(ref_opt) + _TABLE, kinds)
     return _columns_record(path, "csv", cols, group)
 
 
@@ -307,7 +346,16 @@ def _columns_record(path, layout, cols, group):
         ref = check_log(path, KEY, {n: cols[n] for n in ref_req + ref_opt if n in cols})
     elif any(n in cols for n in ref_req[1:]):
         _fail(path, f"all of {', '.join(ref_req[1:])} for a reference, or none")
-    return ImuRecord(str(path), layout, dt, a, b, ref, rates, float(t[0]))
+    angles = None
+    if "inner" in cols and "outer" not in cols:
+        _fail(path, "a column 'outer' with 'inner' (the inner angle alone has no table)")
+    if "outer" in cols:
+        angles = np.zeros((t.shape[0], 2))
+        for j, name in enumerate(_TABLE):
+            if name in cols:
+                _finite(path, name, cols[name])
+                angles[:, j] = cols[name]
+    return ImuRecord(str(path), layout, dt, a, b, ref, rates, float(t[0]), angles)
 
 
 def read_hdf5_record(path):
@@ -345,7 +393,8 @@ def _read_hdf5_record(path):
         kinds = {**KINDS, **kinds}
         ref_req, ref_opt = FRAMES["enu"]
         cols = {}
-        for name in ("t",) + group + tuple(ref_req[1:]) + tuple(ref_opt):
+        kinds.update(outer="angle", inner="angle")
+        for name in ("t",) + group + tuple(ref_req[1:]) + tuple(ref_opt) + _TABLE:
             if name not in f:
                 if name in ("t",) + group:
                     _fail(path, f"a dataset '/{name}' (HDF5 records hold t and "
@@ -363,9 +412,14 @@ def _read_hdf5_record(path):
     return _columns_record(path, "hdf5", cols, group)
 
 
-def read_record(path, layout=None):
+def read_record(path, layout=None, stream=False):
     """The ``ImuRecord`` of a gnss-ins-sim or PSINS folder or a CSV (``layout`` None:
-    detected); rins datasets are read by ``rins.mechanize``."""
+    detected; a layout file's path: read through it, ``rins.io.layout``); rins datasets
+    are read by ``rins.mechanize``. stream: a layout file's record is checked but not
+    held (``ImuRecord.blocks`` reads it again in blocks; dtheta and dv are None)."""
+    from .layout import is_layout_file
+    if is_layout_file(layout):
+        return read_layout_record(path, layout, stream=stream)
     layout = layout or detect_layout(path)
     if layout == "gnss-ins-sim":
         rec = read_gnss_ins_sim(path)
@@ -379,6 +433,31 @@ def read_record(path, layout=None):
         rec = read_hdf5_record(path)
     else:
         raise ValueError(f"layout {layout!r} is read by rins.mechanize")
+    return rec
+
+
+def read_layout_record(path, layout_path, stream=False, max_rate=None, noise=(0.0, 0.0)):
+    """``ImuRecord`` of the CSV or HDF5 file ``path`` through the layout file
+    ``layout_path`` (``rins.io.layout``), checked in one pass; stream: not held (see
+    ``read_record``). max_rate [rad/s], noise (2,) [rad]: the table's, for the check of
+    the angle steps (the layout's ``table.max_rate`` first)."""
+    from .layout import LayoutRecord, read_layout
+    lay = read_layout(layout_path)
+    p = Path(path)
+    if not p.is_file():
+        _fail(p, "an existing file (no such file)")
+    src = LayoutRecord(p, lay, lambda expected: _fail(p, expected))
+    src.scan(max_rate=max_rate, noise=noise)
+    rec = ImuRecord(str(p), str(layout_path), src.dt, None, None, None,
+                    rates=lay.gyro[2] == "rate", t0=src.t0, stream=src)
+    rec.has_angles = lay.table is not None
+    if not stream:
+        parts = list(src.iter_blocks())
+        rec.dtheta = np.concatenate([b[0] for b in parts])
+        rec.dv = np.concatenate([b[1] for b in parts])
+        if lay.table is not None:
+            rec.angles = np.concatenate([b[2] for b in parts])
+        rec.stream = None
     return rec
 
 

@@ -35,8 +35,8 @@ class GeneralTruthBase:
     the true states at the output times with the encoder readings.
 
     vehicle, turntable; dt [s] the IMU sample interval; t_end [s] the end of the run;
-    seed: the run's seed (the encoder noise has its own stream, drawn at the output times
-    in order). Subclasses provide ``increments`` and ``lever_arm_increments``."""
+    seed: the run's seed (the encoder noise of each IMU sample is drawn from it and the
+    sample's index, ``Turntable.encoder_readings``). Subclasses provide ``increments`` and ``lever_arm_increments``."""
 
     closed_form = None
 
@@ -44,7 +44,7 @@ class GeneralTruthBase:
         self.vehicle, self.turntable, self.dt = vehicle, turntable, float(dt)
         self.bps = np.unique(np.concatenate([turntable.scheme.breakpoints(-2 * dt, t_end + dt),
                                              np.asarray(vehicle.breakpoints, dtype=float)]))
-        self._rng = np.random.default_rng(np.random.SeedSequence([int(seed), 3]))
+        self.seed = int(seed)
 
     def configure(self, threads=2, read_ahead=True):
         """Threads and read-ahead of the generator (nothing to set here)."""
@@ -58,8 +58,16 @@ class GeneralTruthBase:
         a, b = tt.angles(t)
         st["q_s_n"] = quat_multiply(st["q_b_n"], tt.q_s_b(t))
         st["turntable_angles"] = np.column_stack([a, b])
-        st["q_s_b_measured"] = tt.q_s_b_measured(t, rng=self._rng)
+        m = self.encoder_readings(t)
+        st["q_s_b_measured"] = tt.q_s_b_nominal(m[:, 0], m[:, 1])
         return st
+
+    def encoder_readings(self, t):
+        """The encoders' readings (N, 2) [rad] (outer, inner) at times t (N,) [s] on the
+        IMU samples (``Turntable.encoder_readings`` of sample round(t / dt))."""
+        t = np.asarray(t, dtype=float)
+        return self.turntable.encoder_readings(t, np.rint(t / self.dt).astype(np.int64),
+                                               self.seed)
 
 
 class ChebyshevTruth(GeneralTruthBase):

@@ -41,7 +41,7 @@ class Turntable:
     * ``inner_axis``: nominal inner axis in the outer gimbal (default 'x');
     * ``encoder_bias`` (outer, inner) [rad]: constant encoder offsets;
     * ``encoder_noise`` (outer, inner) [rad]: standard deviation of white encoder
-      noise, independent per output sample;
+      noise, independent per sample (``encoder_readings``: one reading per IMU sample);
     * ``axis_misalignment`` (m1, m2) [rad]: tilt of the true inner axis from its
       nominal direction u_in: u_true = normalise(u_in + m1 e1 + m2 e2) with
       e1 = unit(u_out x u_in), e2 = u_in x e1. For z/x axes e1 = y, e2 = z:
@@ -135,12 +135,30 @@ class Turntable:
 
     def q_s_b_measured(self, t, rng=None):
         """Quaternion of :meth:`C_s_b_measured` (nominal axes, encoder angles)."""
-        a, b = self.measured_angles(t, rng)
-        q = self._q_axis(self.outer_axis, a)
+        return self.q_s_b_nominal(*self.measured_angles(t, rng))
+
+    def q_s_b_nominal(self, alpha, beta):
+        """Quaternion (..., 4) of C_s_b = R(u_out, alpha) R(u_in, beta) on the nominal axes:
+        the turntable attitude the navigation computer forms from angles it reads (the
+        encoders', or a record's) [rad]."""
+        q = self._q_axis(self.outer_axis, alpha)
         if not self.scheme.moves_inner and self.encoder_bias[1] == 0.0 and \
                 self.encoder_noise[1] == 0.0:
             return q
-        return quat_multiply(q, self._q_axis(self.inner_axis, b))
+        return quat_multiply(q, self._q_axis(self.inner_axis, beta))
+
+    def encoder_readings(self, t, k, seed):
+        """Encoder readings (N, 2) [rad] (outer, inner) at IMU samples k (N,) ending at
+        times t (N,) [s]: the scheme's angles at t + encoder_bias + white noise. The
+        encoders are read at every IMU sample; the noise of sample k depends only on (seed,
+        k) (numpy's default generator of ``SeedSequence([seed, 3, k // ENCODER_BLOCK])``),
+        so a run's output rows and its stored ``/imu/turntable_angles`` carry the same
+        reading of a sample whatever order they are drawn in."""
+        a, b = self.scheme.angles(np.asarray(t, dtype=float))
+        out = np.column_stack([a + self.encoder_bias[0], b + self.encoder_bias[1]])
+        if np.any(self.encoder_noise > 0.0):
+            out += self.encoder_noise * _sample_normals(np.asarray(k, dtype=np.int64), seed)
+        return out
 
     def omega_bs_s(self, t):
         """True angular rate of s relative to b, in s coordinates (N, 3) [rad/s].
@@ -211,6 +229,22 @@ class Turntable:
                 self.encoder_noise[1] == 0.0:
             return A
         return A @ rotation_about(self.inner_axis, b)
+
+
+#: IMU samples per block of encoder noise drawn from one seed (``encoder_readings``)
+ENCODER_BLOCK = 4096
+
+
+def _sample_normals(k, seed):
+    """Standard normals (N, 2) of samples k (N,): row k is row k % ENCODER_BLOCK of the
+    (ENCODER_BLOCK, 2) draws of block k // ENCODER_BLOCK, whatever the other k asked."""
+    out = np.empty((k.shape[0], 2))
+    blocks = k // ENCODER_BLOCK
+    for j in np.unique(blocks):
+        on = blocks == j
+        g = np.random.default_rng(np.random.SeedSequence([int(seed), 3, int(j)]))
+        out[on] = g.standard_normal((ENCODER_BLOCK, 2))[k[on] - j * ENCODER_BLOCK]
+    return out
 
 
 _CONFIG_KEYS = {"scheme", "rate", "accel", "dwell", "angle", "start_angle", "axis",
