@@ -16,7 +16,17 @@ and the sample-0 convention (``rins.nav.state``):
   the time of sample 0), perturbed by ``navigation.initial_errors``, then each quantity
   given by ``init`` ({lat, lon, h, heading, pitch, roll, vE, vN, vU}, SI, rins's body
   attitude) replaces the reference's. A record without a reference needs lat, lon, h,
-  heading, pitch and roll in ``init`` (velocity 0 by default).
+  heading, pitch, roll and vE, vN, vU in ``init`` (``--init at-rest`` gives the three
+  zeros; never a silent 0);
+* heading, pitch and roll are the body's; on a turntable the IMU's attitude at t = 0 is
+  C_b^n C_s^b of the table angles at sample 0.
+
+Table angles (docs/motion.md, "Rotating-IMU records"): a record's own (CSV columns
+``outer``/``inner``, HDF5 datasets of those names, a layout file's ``table``, a rins
+dataset's ``/imu/turntable_angles``), else the commanded angles of ``scenario``'s
+turntable (``run.note`` says so), else none (a body-fixed IMU; ``turntable='none'``
+says so whatever the scenario). The body attitude of ``/nav`` is C_s^n C_s^b^T of them
+at each output sample.
 
 The algorithm is the ``navigation`` block of the scenario: for a rins dataset its own (a
 ``scenario`` file's navigation block or ``overrides`` such as

@@ -136,3 +136,162 @@ def test_rotating_record_with_angles_reproduces_nav(tmp_path, capsys, table):
     assert np.abs(np.angle(np.exp(1j * (imu_heading - n["euler"][:, 0])))).max() > 1.0
     assert np.array_equal(n["turntable_angles"][:, 0],
                           d["imu"]["turntable_angles"][::sc.output_every, 0])
+
+
+LAYOUT = """time:  {column: time, unit: s}
+gyro:  {columns: [gyro_x, gyro_y, gyro_z], unit: deg/s, kind: rate}
+accel: {columns: [acc_x, acc_y, acc_z], unit: m/s^2, kind: rate}
+frame: FRAME
+table: {columns: [enc_outer, enc_inner], unit: deg}
+"""
+P_FRD = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])   # rfu <-> frd
+
+
+@pytest.fixture(scope="module")
+def rate_record(tmp_path_factory):
+    """A 2 min run of the ship on the dual-axis table (2 arcsec encoder noise, ideal IMU)
+    and the same record as a user's log: the IMU's point rates at the sample times in
+    deg/s and m/s^2 of a forward-right-down body, the encoder angles in deg."""
+    tmp = tmp_path_factory.mktemp("rate_record")
+    from rins.simulation import build_truth
+    sc, path = _run(tmp, SHIP, DUAL + [NOISE, "duration=2 min", "output.imu=true"])
+    d = _read(path)
+    truth, _ = build_truth(sc)
+    t = d["imu"]["t"]
+    w = np.empty((t.shape[0], 6))
+    truth._point_rates(t, w)                   # omega_is^s, f^s at the sample ends
+    ang = np.degrees(d["imu"]["turntable_angles"])
+    csv = tmp / "log.csv"
+    data = np.column_stack([t, np.degrees(w[:, :3] @ P_FRD), w[:, 3:] @ P_FRD, ang])
+    np.savetxt(csv, data, delimiter=",", fmt="%.17g", comments="",
+               header="time,gyro_x,gyro_y,gyro_z,acc_x,acc_y,acc_z,enc_outer,enc_inner")
+    sc_file = tmp / "scenario.yaml"
+    sc_file.write_text(sc.text)
+    return sc, d, w, csv, sc_file
+
+
+def _layout(tmp_path, frame="frd", text=LAYOUT):
+    p = tmp_path / "layout.yaml"
+    p.write_text(text.replace("FRAME", frame))
+    return p
+
+
+def test_user_log_through_a_layout_file(tmp_path, rate_record):
+    """The acceptance item: the rates integrated by the trapezoid are off by -dt^3/12 times
+    the rates' second derivative per sample, an attitude error of about dt^2/12 |d
+    omega_is^s / dt| (docs/motion.md); the tilt it leaves gives a horizontal position
+    error of at most g t^2 / 2 times it. Both bounds from the rates' own derivative
+    (np.gradient, independent of the reader): the log navigates to the run's /nav
+    within them; the same log read as if it were right-forward-up does not."""
+    from rins.cli import main
+    sc, d, w, csv, sc_file = rate_record
+    dt = sc.dt
+    eps = dt ** 2 / 12 * np.linalg.norm(np.gradient(w[:, :3], dt, axis=0), axis=1).max()
+    T = sc.duration
+    errs = {}
+    for frame in ("frd", "rfu"):
+        out = tmp_path / f"{frame}.h5"
+        assert main(["mechanize", str(csv), "--layout", str(_layout(tmp_path, frame)),
+                     "--scenario", str(sc_file), "-o", str(out), "-q",
+                     *_args(_init_items(d["truth"], d["nav"]))]) == 0
+        n, r = _read(out)["nav"], d["nav"]
+        de = np.abs(np.angle(np.exp(1j * (n["euler"] - r["euler"])))).max()
+        R = 6.378e6
+        north = (n["lat"] - r["lat"]) * R
+        east = (n["lon"] - r["lon"]) * R * np.cos(r["lat"])
+        errs[frame] = (de, np.hypot(north, east).max())
+    de, pos = errs["frd"]
+    assert de < 2 * eps, (de, eps)
+    assert pos < 9.8 * eps * T ** 2 / 2, (pos, 9.8 * eps * T ** 2 / 2)
+    assert errs["rfu"][0] > 100 * eps and errs["rfu"][1] > 100 * pos, errs
+
+
+def _log(tmp_path, header="time,gyro_x,gyro_y,gyro_z,acc_x,acc_y,acc_z,enc_outer,enc_inner",
+         times=None, outer=None):
+    times = times if times is not None else [k * 0.01 for k in range(301)]
+    outer = outer if outer is not None else [0.06 * k for k in range(len(times))]
+    p = tmp_path / "log.csv"
+    p.write_text(header + "\n" + "".join(f"{t!r},0,0,0,0,0,-9.8,{a!r},0\n"
+                                         for t, a in zip(times, outer)))
+    return p
+
+
+INIT = ["--init", "lat=30 deg", "--init", "lon=108 deg", "--init", "h=0 m",
+        "--init", "heading=0 deg", "--init", "pitch=0 deg", "--init", "roll=0 deg",
+        "--init", "at-rest"]
+
+
+@pytest.mark.parametrize("change, phrases", [
+    # an unknown column
+    (lambda L: L.replace("gyro_y,", "gyro_q,"), ["log.csv", "gyro_q", "gyro.columns"]),
+    # a unit that is not an angular rate (rate) or angle (increment)
+    (lambda L: L.replace("unit: deg/s", "unit: m/s"), ["layout.yaml", "gyro.unit", "angular rate"]),
+    (lambda L: L.replace("unit: deg/s, kind: rate", "unit: deg/s, kind: increment"),
+     ["layout.yaml", "gyro.unit", "a unit of angle"]),
+    # a frame name unknown
+    (lambda L: L.replace("FRAME", "xyz"), ["layout.yaml", "frame", "'xyz'", "rfu"]),
+    # a layout file with an unknown key
+    (lambda L: L + "gyros: {columns: [a, b, c]}\n", ["layout.yaml", "unknown key 'gyros'"]),
+    (lambda L: L.replace("kind: rate}", "kind: rate, scale: 2}", 1), ["gyro.scale", "unknown"]),
+])
+def test_bad_layouts_one_line(tmp_path, capsys, change, phrases):
+    log = _log(tmp_path)
+    lay = _layout(tmp_path, "frd", change(LAYOUT))
+    out = tmp_path / "o.h5"
+    out.write_bytes(b"keep")
+    refused(["mechanize", log, "--layout", lay, "-o", out, "--force", *INIT], capsys, *phrases)
+    assert out.read_bytes() == b"keep"
+
+
+@pytest.mark.parametrize("make, phrases", [
+    # time not increasing (line 5 of the file)
+    (lambda p: _log(p, times=[0, 0.01, 0.02, 0.02] + [0.01 * k for k in range(4, 301)]),
+     ["increasing times", "'time'", "line 5"]),
+    # a table column stepping 30 deg in one 0.01 s sample (the table's maximum rate:
+    # 1.5 x the 10 deg/s of the scenario's dual_axis_16)
+    (lambda p: _log(p, outer=[0.0] * 100 + [30.0] * 201), ["enc_outer", "steps", "line 102",
+                                                          "max_rate 15 deg/s"]),
+])
+def test_bad_logs_one_line(tmp_path, capsys, make, phrases):
+    log = make(tmp_path)
+    sc_file = tmp_path / "s.yaml"
+    sc_file.write_text((SHIP).read_text())
+    out = tmp_path / "o.h5"
+    refused(["mechanize", log, "--layout", _layout(tmp_path), "--scenario", sc_file,
+             "-o", out, *INIT], capsys, *phrases)
+    assert not out.exists()
+
+
+def test_a_log_that_fits_no_layout_lists_them(tmp_path, capsys):
+    log = _log(tmp_path)
+    refused(["mechanize", log, "-o", tmp_path / "o.h5", *INIT], capsys, "gnss-ins-sim",
+            "PSINS", "bracketed-unit CSV", "--layout FILE.yaml", "time,gyro_x")
+
+
+def test_layout_names_and_read_record(tmp_path, rate_record):
+    """read_record takes a layout file as its layout (rins allan's way); whitespace, comments, no header and a rate instead of a
+    time column read the same numbers."""
+    from rins.io.imu_record import read_record
+    sc, d, w, csv, _ = rate_record
+    a = read_record(csv, str(_layout(tmp_path)))
+    assert a.dtheta.shape == (sc.n_steps + 1, 3) and a.angles.shape == (sc.n_steps + 1, 2)
+    assert a.dt == pytest.approx(sc.dt, rel=1e-12)
+    np.testing.assert_allclose(a.angles, d["imu"]["turntable_angles"], rtol=0, atol=1e-15)
+    # the trapezoid of the rates, in rins's body axes
+    np.testing.assert_allclose(a.dtheta[1:], 0.5 * (w[1:, :3] + w[:-1, :3]) * sc.dt,
+                               rtol=0, atol=1e-16)
+    txt = tmp_path / "log.txt"
+    rows = np.loadtxt(csv, delimiter=",", skiprows=1)
+    with open(txt, "w") as f:
+        f.write("% logged by a test\n")
+        for r in rows:
+            f.write(" ".join(f"{float(x)!r}" for x in r[1:]) + "\n")
+    lay = tmp_path / "l2.yaml"
+    lay.write_text("time: {rate: 100 Hz}\n"
+                   "gyro: {columns: [1, 2, 3], unit: deg/s}\n"
+                   "accel: {columns: [4, 5, 6], unit: m/s^2}\n"
+                   "frame: ned\ntable: {columns: [7, 8], unit: deg}\n"
+                   "delimiter: whitespace\ncomment: '%'\nheader: false\n")
+    b = read_record(txt, str(lay))
+    np.testing.assert_allclose(b.dtheta, a.dtheta, rtol=0, atol=1e-18)
+    np.testing.assert_allclose(b.dv, a.dv, rtol=0, atol=1e-15)

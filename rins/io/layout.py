@@ -253,10 +253,11 @@ class LayoutRecord:
             line = first
             for chunk in reader:
                 a = chunk.reindex(columns=idx)
-                if not all(np.issubdtype(d, np.number) for d in a.dtypes):
+                numeric = pd.api.types.is_numeric_dtype
+                if not all(numeric(d) for d in a.dtypes):
                     for j, c in zip(idx, lay.columns):
                         col = a[j]
-                        if not np.issubdtype(col.dtype, np.number):
+                        if not numeric(col.dtype):
                             v = pd.to_numeric(col, errors="coerce")
                             i = int(np.flatnonzero(v.isna() & col.notna())[0])
                             self._fail(f"numbers in column '{c}'; line {line + i} has "
@@ -264,6 +265,8 @@ class LayoutRecord:
                 arr = a.to_numpy(dtype=float)
                 yield line, arr
                 line += arr.shape[0]
+        except ScenarioError:
+            raise
         except (ValueError, pd.errors.ParserError, UnicodeDecodeError) as exc:
             self._fail(f"a table of {len(names)} columns separated by "
                        f"{repr(lay.delimiter) if lay.delimiter else 'blanks'} "
