@@ -37,7 +37,10 @@ Ignagni 2-sample coning/sculling with mid-update Earth rates, 1 Hz output.
 
 The output is a ``rins.simulation.Result`` (``/truth`` the reference, ``/nav``, ``/error``
 in the layout of ``rins run``) written by ``rins.dataset.DatasetWriter``, atomically;
-without a reference /truth and /error hold NaN. Record layouts: ``rins.io.imu_record``.
+without a reference /truth and /error hold NaN. Record layouts: ``rins.io.imu_record``;
+table attitude of imported records: ``rins.nav.table_attitude``. One module of ~540
+lines: the two paths (a rins dataset rebuilt from its stored scenario, an imported record
+given a scenario of its own) share the initial state, the loop and their checks.
 """
 import math
 import time
@@ -54,6 +57,7 @@ from .core.strapdown import STATE_SIZE
 from .exceptions import ScenarioError
 from .io.imu_record import KEY, read_record
 from .nav.state import initial_state
+from .nav.table_attitude import RecordTable, SequentialSamples, check_table_steps, peak_rate
 from .rotations import dcm_from_euler, quat_conj, quat_from_dcm, quat_multiply
 from .simulation import DEFAULT_CHUNK, BaroFeed, Navigator, _OutputRows, build_truth
 
@@ -345,72 +349,6 @@ class _RecordTruth:
         return out
 
 
-class _Table:
-    """The turntable of a record: the attitude C_s^b it reports the body through, from the
-    record's angles (source 'record') or the scheme's commanded ones ('commanded').
-    tt: the scenario's ``Turntable`` (its axes); inner: the inner angle is used (a
-    two-axis record or table). ``at(k)``: the angles (N, 2) [rad] of samples k; a
-    record's are those of the output samples, kept as the samples are read (``keep``)."""
-
-    def __init__(self, tt, source, dt, every, n_out, inner):
-        self.tt, self.source, self.dt, self.every = tt, source, dt, every
-        self.inner = inner
-        self.kept = np.zeros((n_out, 2)) if source == "record" else None
-
-    def keep(self, k, ang):
-        """Samples k .. k + len(ang) - 1 read: keep the angles of the output samples."""
-        if self.kept is None or ang is None:
-            return
-        e = self.every
-        first = -(-k // e) * e
-        rows = np.arange(first, k + ang.shape[0], e)
-        self.kept[rows // e] = ang[rows - k]
-
-    def at(self, k):
-        if self.kept is not None:
-            return self.kept[k // self.every]
-        a, b = self.tt.angles(k * self.dt)
-        return np.column_stack([a, b])
-
-    def q_s_b(self, ang):
-        tt = self.tt
-        q = tt._q_axis(tt.outer_axis, ang[:, 0])
-        if not self.inner:
-            return q
-        return quat_multiply(q, tt._q_axis(tt.inner_axis, ang[:, 1]))
-
-
-class _Sequential:
-    """The record's samples served in order (``take(c)``: the next c samples), whatever
-    the blocks it is read in; the table angles handed to ``table.keep`` as they pass."""
-
-    def __init__(self, rec, table):
-        self.it, self.table = rec.blocks(), table
-        self.parts, self.have, self.k = [], 0, 0
-
-    def take(self, c):
-        while self.have < c:
-            blk = next(self.it)
-            self.parts.append(blk)
-            self.have += blk[0].shape[0]
-        out = []
-        for j in range(3):
-            if self.parts[0][j] is None:
-                out.append(None)
-                continue
-            a = np.concatenate([p[j] for p in self.parts]) if len(self.parts) > 1 \
-                else self.parts[0][j]
-            out.append(a)
-        th, dv, ang = (None if a is None else a[:c] for a in out)
-        rest = tuple(None if a is None else a[c:] for a in out)
-        self.have -= c
-        self.parts = [rest] if self.have else []
-        if self.table is not None:
-            self.table.keep(self.k, ang)
-        self.k += c
-        return np.ascontiguousarray(th), np.ascontiguousarray(dv), ang
-
-
 def _scheme_turntable(extra, overrides, no_table):
     """(TurntableConfig, Turntable) of the --scenario's turntable block with the
     overrides on it (the body-fixed default without one, or with --turntable none)."""
@@ -439,28 +377,6 @@ def _resolved_navigation(scenario, extra):
     return nav
 
 
-def _peak_rate(tt):
-    sch = tt.scheme
-    if sch.is_continuous:
-        return abs(sch.moves[0]["rate"])
-    return max((abs(m.get("rate", 0.0)) for m in sch.moves), default=0.0)
-
-
-def _check_steps(path, angles, dt, max_rate, noise, names=("outer", "inner")):
-    """A record's table angles step at most max_rate dt (+ 6 sqrt(2) sigma of the
-    encoders' noise) between samples, modulo a turn (ScenarioError, one line)."""
-    step = np.abs(np.angle(np.exp(1j * np.diff(angles, axis=0))))
-    limit = max_rate * dt + 6.0 * math.sqrt(2.0) * np.asarray(noise)
-    over = np.argwhere(step > limit + 1e-12)
-    if over.size:
-        i, j = over[0]
-        raise ScenarioError(KEY, str(path), f"table angles that step at most max_rate dt = "
-                            f"{math.degrees(limit[j]):.6g} deg a sample (max_rate "
-                            f"{math.degrees(max_rate):.6g} deg/s); column '{names[j]}' steps "
-                            f"{math.degrees(step[i, j]):.6g} deg from sample {i} to {i + 1} "
-                            f"(in '{Path(path).name}')")
-
-
 def _record(path, layout, scenario, overrides, init, turntable=None):
     """A gnss-ins-sim, PSINS, CSV, HDF5 or layout-file record (module docstring):
     (scenario, run, record, note)."""
@@ -470,7 +386,7 @@ def _record(path, layout, scenario, overrides, init, turntable=None):
     extra = _scenario_raw(scenario)
     no_table = turntable == "none"
     tcfg, tt = _scheme_turntable(extra, overrides, no_table)
-    scheme_rate = _peak_rate(tt)
+    scheme_rate = peak_rate(tt)
     max_rate = TABLE_RATE_MARGIN * scheme_rate if scheme_rate > 0 else DEFAULT_MAX_TABLE_RATE
     noise = np.asarray(tcfg.encoder_noise, dtype=float)
     if is_layout_file(layout):
@@ -480,7 +396,7 @@ def _record(path, layout, scenario, overrides, init, turntable=None):
         rec = read_record(path, layout)
         has_angles = rec.angles is not None
         if has_angles:
-            _check_steps(path, rec.angles, rec.dt, max_rate, noise)
+            check_table_steps(path, rec.angles, rec.dt, max_rate, noise)
     if no_table and has_angles:
         raise ScenarioError("--turntable", "none", "a record without table angles (this "
                             "one has them: its IMU turns on a table)")
@@ -543,9 +459,9 @@ def _record(path, layout, scenario, overrides, init, turntable=None):
         inner = bool(tt.scheme.moves_inner or (rec.angles is not None and
                                                np.any(rec.angles[:, 1] != 0.0))
                      or (rec.stream is not None and len(rec.stream.layout.table[0]) == 2))
-        table = _Table(tt, "record", sc.dt, sc.output_every, sc.n_out, inner)
+        table = RecordTable(tt, "record", sc.dt, sc.output_every, sc.n_out, inner)
     elif has_turntable(sc.turntable):
-        table = _Table(tt, "commanded", sc.dt, sc.output_every, sc.n_out,
+        table = RecordTable(tt, "commanded", sc.dt, sc.output_every, sc.n_out,
                        tt.scheme.moves_inner)
         note = (f"the record has no table angles: the IMU turns with the scenario's "
                 f"commanded turntable (scheme {sc.turntable.scheme}); give outer/inner "
@@ -565,7 +481,7 @@ def _record(path, layout, scenario, overrides, init, turntable=None):
                                          sc.attitude.roll))
 
     def run(sink=None, progress=False):
-        seq = _Sequential(rec, table)
+        seq = SequentialSamples(rec, table)
         th0, dv0, ang0 = seq.take(1)
         # --init's attitude is the body's: the IMU's follows from the angles at sample 0
         q_s_n = q_b_n if table is None else \
