@@ -295,3 +295,67 @@ def test_layout_names_and_read_record(tmp_path, rate_record):
     b = read_record(txt, str(lay))
     np.testing.assert_allclose(b.dtheta, a.dtheta, rtol=0, atol=1e-18)
     np.testing.assert_allclose(b.dv, a.dv, rtol=0, atol=1e-15)
+
+
+def test_record_without_angles_and_a_scenario_turntable(tmp_path, capsys):
+    """The continuous-table run's /imu without its angle columns, with the run's scenario:
+    the scheme's commanded angles (the true ones of an encoder-free table), said on one
+    line, give the run's /nav; --turntable none says the IMU is body-fixed, and then the
+    body heading turns with the table (6 deg/s) as the issue saw it."""
+    from rins.cli import main
+    sc, path = _run(tmp_path, SHIP, CONTINUOUS + ["duration=1 min", "output.imu=true"])
+    d = _read(path)
+    imu = dict(d["imu"])
+    csv = tmp_path / "imu.csv"
+    head = ["t [s]"] + [f"dtheta_{c} [rad]" for c in "xyz"] + [f"dv_{c} [m/s]" for c in "xyz"]
+    np.savetxt(csv, np.hstack([imu["t"][:, None], imu["dtheta"], imu["dv"]]), delimiter=",",
+               header=",".join(head), comments="", fmt="%.17g")
+    sc_file = tmp_path / "s.yaml"
+    sc_file.write_text(sc.text)
+    init = _args(_init_items(d["truth"]))
+    assert main(["mechanize", str(csv), "--scenario", str(sc_file), "-o",
+                 str(tmp_path / "a.h5"), "-q", *init]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "commanded turntable" in err[0] and "continuous" in err[0], err
+    n, r = _read(tmp_path / "a.h5")["nav"], d["nav"]
+    assert np.abs(np.angle(np.exp(1j * (n["euler"] - r["euler"])))).max() < 1e-9
+    assert np.abs(n["lat"] - r["lat"]).max() < 1e-9
+    assert main(["mechanize", str(csv), "--scenario", str(sc_file), "--turntable", "none",
+                 "-o", str(tmp_path / "b.h5"), "-q", *init]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "body-fixed" in err[0], err
+    b = _read(tmp_path / "b.h5")["nav"]
+    turn = np.unwrap(b["euler"][:, 0])
+    rate = (turn[-1] - turn[0]) / sc.duration
+    # heading counts clockwise, the table turns counter-clockwise seen from above
+    assert rate == pytest.approx(-math.radians(6), rel=0.02)
+    assert np.all(b["turntable_angles"] == 0)
+    # --turntable none on a record with angles is a contradiction
+    with_angles = write_imu_csv(tmp_path / "w.csv", d["imu"], False)
+    refused(["mechanize", with_angles, "--turntable", "none", "-o", tmp_path / "c.h5", *init],
+            capsys, "--turntable", "has them")
+
+
+def test_hdf5_record_angles(tmp_path):
+    """An HDF5 record's outer/inner datasets (with units) are its table angles."""
+    from rins.mechanize import mechanize_record, parse_init
+    sc, path = _run(tmp_path, SHIP, DUAL + [NOISE, "duration=1 min", "output.imu=true"])
+    d = _read(path)
+    rec = tmp_path / "rec.h5"
+    with h5py.File(rec, "w") as f:
+        f["t"] = d["imu"]["t"]
+        f["t"].attrs["units"] = "s"
+        for i, c in enumerate("xyz"):
+            f[f"dtheta_{c}"] = d["imu"]["dtheta"][:, i]
+            f[f"dtheta_{c}"].attrs["units"] = "rad"
+            f[f"dv_{c}"] = d["imu"]["dv"][:, i]
+            f[f"dv_{c}"].attrs["units"] = "m/s"
+        for j, name in enumerate(("outer", "inner")):
+            f[name] = np.degrees(d["imu"]["turntable_angles"][:, j])
+            f[name].attrs["units"] = "deg"
+    (tmp_path / "s.yaml").write_text(sc.text)
+    res, ref = mechanize_record(rec, scenario=tmp_path / "s.yaml",
+                                init=parse_init(_init_items(d["truth"], d["nav"])))
+    assert not ref
+    de = np.angle(np.exp(1j * (res.nav["euler"] - d["nav"]["euler"])))
+    assert np.abs(de).max() < 1e-9
