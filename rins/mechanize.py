@@ -468,11 +468,10 @@ def _record(path, layout, scenario, overrides, init, turntable=None):
                 f"columns for the measured angles, or --turntable none for a body-fixed IMU")
     elif no_table and "turntable" in extra:
         note = "--turntable none: the IMU is body-fixed (the scenario's turntable is not used)"
-    if sc.navigation.lever_arm_compensation and np.any(sc.turntable.lever_arm) and \
-            table is not None:
-        raise ScenarioError("navigation.lever_arm_compensation", True,
-                            "false for an imported record (its increments are taken as "
-                            "compensated by the system that logged them)")
+    # the table-motion acceleration the navigation computer knows, removed as rins run
+    # does (the record's dv being the sensors' raw output)
+    lever = bool(sc.navigation.lever_arm_compensation and np.any(sc.turntable.lever_arm)
+                 and table is not None)
     earth = _earth.from_scenario(sc.earth)
     truth = _RecordTruth(rec, sc.site, table)
     ref = np.array([sc.site.latitude, sc.site.longitude, sc.site.height])
@@ -481,7 +480,7 @@ def _record(path, layout, scenario, overrides, init, turntable=None):
                                          sc.attitude.roll))
 
     def run(sink=None, progress=False):
-        seq = SequentialSamples(rec, table)
+        seq = SequentialSamples(rec, table, lever)
         th0, dv0, ang0 = seq.take(1)
         # --init's attitude is the body's: the IMU's follows from the angles at sample 0
         q_s_n = q_b_n if table is None else \

@@ -359,3 +359,41 @@ def test_hdf5_record_angles(tmp_path):
     assert not ref
     de = np.angle(np.exp(1j * (res.nav["euler"] - d["nav"]["euler"])))
     assert np.abs(de).max() < 1e-9
+
+
+def test_lever_arm_compensation_from_the_angles(tmp_path, capsys):
+    """A 10 cm lever arm on the dual-axis table (static base): the record holds the sensors' raw dv (the
+    run's /imu/dv_true of an ideal IMU: the lever-arm term still in it) and the angles;
+    the term rebuilt from the angles' central differences and removed navigates near the
+    run's /nav (which removed the exact integral of the commanded term); without the
+    compensation the solution is much further off; with the commanded angles (no angle
+    columns) as near."""
+    from rins.cli import main
+    # (a lever arm is modelled on a static vehicle only)
+    sc, path = _run(tmp_path, STATIC, DUAL + ["duration=2 min", "output.imu=true",
+                                              "turntable.lever_arm=[0.1 m, 0.05 m, 0.02 m]"])
+    d = _read(path)
+    imu = dict(d["imu"], dv=d["imu"]["dv_true"])
+    assert np.abs(d["imu"]["dv_true"] - d["imu"]["dv"]).max() > 1e-5     # the term is there
+    csv = write_imu_csv(tmp_path / "imu.csv", imu, True)
+    sc_file = tmp_path / "s.yaml"
+    sc_file.write_text(sc.text)
+    init = _args(_init_items(d["truth"], d["nav"]))
+    R = 6.378e6
+    errs = {}
+    plain = tmp_path / "plain.csv"
+    np.savetxt(plain, np.loadtxt(csv, delimiter=",", skiprows=1)[:, :7], delimiter=",",
+               fmt="%.17g", comments="", header=",".join(
+                   ["t [s]"] + [f"dtheta_{c} [rad]" for c in "xyz"] +
+                   [f"dv_{c} [m/s]" for c in "xyz"]))
+    for name, rec, extra in (("angles", csv, []), ("commanded", plain, []),
+                             ("off", csv, ["--set", "navigation.lever_arm_compensation=false"])):
+        out = tmp_path / f"{name}.h5"
+        assert main(["mechanize", str(rec), "--scenario", str(sc_file), "-o", str(out), "-q",
+                     *extra, *init]) == 0
+        capsys.readouterr()
+        n, r = _read(out)["nav"], d["nav"]
+        errs[name] = max(np.abs(n["lat"] - r["lat"]).max(), np.abs(n["lon"] - r["lon"]).max()) * R
+    assert errs["off"] > 0.1, errs                       # metres without it
+    assert errs["angles"] < 1e-3 * errs["off"], errs
+    assert errs["commanded"] < 1e-3 * errs["off"], errs

@@ -10,6 +10,7 @@ import numpy as np
 from ..exceptions import ScenarioError
 from ..io.imu_record import KEY
 from ..rotations import quat_multiply
+from ..truth.schemes import rotation_about
 
 
 class RecordTable:
@@ -39,6 +40,41 @@ class RecordTable:
         a, b = self.tt.angles(k * self.dt)
         return np.column_stack([a, b])
 
+    def lever_dv(self, k, c, ang, before, after):
+        """The lever-arm term (c, 3) [m/s] of samples k .. k + c - 1, integrated over each
+        sample: the commanded motion's (the scheme's angles, rates and accelerations,
+        Simpson's rule over the sample), or from the record's angles (before: those of up
+        to two samples before k, after: of the sample after, or None) by central
+        differences at the sample ends and the trapezoid between them; the first and last
+        samples' missing neighbours extrapolated linearly."""
+        dt, tt = self.dt, self.tt
+        if self.kept is None:
+            t1 = (k + np.arange(c)) * dt
+            out = np.zeros((c, 3))
+            for wgt, t in ((1.0, t1 - dt), (4.0, t1 - 0.5 * dt), (1.0, t1)):
+                a, b = tt.scheme.angles(t)
+                ad, bd = tt.scheme.rates(t)
+                add, bdd = tt.scheme.accels(t)
+                out += wgt * lever_arm_accel(tt, np.column_stack([a, b]),
+                                             np.column_stack([ad, bd]),
+                                             np.column_stack([add, bdd]), self.inner)
+            return out * (dt / 6.0)
+        A = np.vstack([x for x in (before, ang, after) if x is not None])
+        nb = 0 if before is None else before.shape[0]
+        if A.shape[0] < 2:
+            return np.zeros((c, 3))
+        while nb < 2:
+            A = np.vstack([2.0 * A[0] - A[1], A])
+            nb += 1
+        if after is None:
+            A = np.vstack([A, 2.0 * A[-1] - A[-2]])
+        # rows: samples k - 2 .. k + c; steps wrapped to a turn (encoders that wrap)
+        d = np.angle(np.exp(1j * np.diff(A, axis=0)))
+        rate = (d[1:] + d[:-1]) / (2.0 * dt)            # samples k - 1 .. k + c - 1
+        acc = (d[1:] - d[:-1]) / dt ** 2
+        a = lever_arm_accel(tt, A[1:-1], rate, acc, self.inner)
+        return 0.5 * (a[1:] + a[:-1]) * dt
+
     def q_s_b(self, ang):
         tt = self.tt
         q = tt._q_axis(tt.outer_axis, ang[:, 0])
@@ -49,15 +85,23 @@ class RecordTable:
 
 class SequentialSamples:
     """The record's samples served in order (``take(c)``: the next c samples), whatever
-    the blocks it is read in; the table angles handed to ``table.keep`` as they pass."""
+    the blocks it is read in; the table angles handed to ``table.keep`` as they pass.
+    lever: the table's lever-arm term is removed from each sample's dv
+    (``RecordTable.lever_dv``; one sample is read ahead for it)."""
 
-    def __init__(self, rec, table):
-        self.it, self.table = rec.blocks(), table
+    def __init__(self, rec, table, lever=False):
+        self.it, self.table, self.lever = rec.blocks(), table, lever
         self.parts, self.have, self.k = [], 0, 0
+        self.done = False
+        self.before = None          # the angles of the two samples before the next
 
     def take(self, c):
-        while self.have < c:
-            blk = next(self.it)
+        while self.have < c + 1 and not self.done:
+            try:
+                blk = next(self.it)
+            except StopIteration:
+                self.done = True
+                break
             self.parts.append(blk)
             self.have += blk[0].shape[0]
         out = []
@@ -72,11 +116,37 @@ class SequentialSamples:
         rest = tuple(None if a is None else a[c:] for a in out)
         self.have -= c
         self.parts = [rest] if self.have else []
+        if self.lever:
+            after = rest[2][:1] if self.have and rest[2] is not None else None
+            dv = dv - self.table.lever_dv(self.k, c, ang, self.before, after)
+            if ang is not None:
+                self.before = ang[-2:] if self.before is None else \
+                    np.vstack([self.before, ang])[-2:]
         if self.table is not None:
             self.table.keep(self.k, ang)
         self.k += c
         return np.ascontiguousarray(th), np.ascontiguousarray(dv), ang
 
+
+def lever_arm_accel(tt, ang, rate, accel, inner):
+    """The acceleration (N, 3) [m/s^2] of the IMU point relative to the rotation centre, in
+    s, that the navigation computer knows: omegadot x r + omega x (omega x r) on the
+    nominal axes of the ``Turntable`` tt, from table angles, rates and accelerations (N,
+    2) [rad, rad/s, rad/s^2] (outer, inner; the inner ones used when ``inner``); r its
+    lever_arm (s frame). omega = alpha_dot R(u_in, beta)^T u_out + beta_dot u_in, its rate
+    as ``Turntable.omegadot_bs_s``."""
+    u_out, u_in = tt.outer_axis, tt.inner_axis
+    if inner:
+        v = np.swapaxes(rotation_about(u_in, ang[:, 1]), -1, -2) @ u_out
+        ad, bd, add, bdd = rate[:, 0:1], rate[:, 1:2], accel[:, 0:1], accel[:, 1:2]
+    else:
+        v = np.broadcast_to(u_out, (ang.shape[0], 3))
+        ad, add = rate[:, 0:1], accel[:, 0:1]
+        bd = bdd = np.zeros_like(ad)
+    w = ad * v + bd * u_in
+    wd = add * v - (ad * bd) * np.cross(u_in, v) + bdd * u_in
+    r = tt.lever_arm
+    return np.cross(wd, r) + np.cross(w, np.cross(w, r))
 
 
 def peak_rate(tt):
