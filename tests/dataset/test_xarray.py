@@ -9,7 +9,7 @@ from tests.helpers import SCENARIOS
 
 GROUP_DIMS = {"truth": {"t", "enu", "hpr", "quaternion", "gimbal"},
               "nav": {"t", "enu", "hpr", "quaternion", "gimbal"},
-              "error": {"t", "enu", "hpr"}, "imu": {"t", "xyz"}}
+              "error": {"t", "enu", "hpr"}, "imu": {"t", "xyz", "gimbal"}}
 
 
 @pytest.fixture(scope="module")
