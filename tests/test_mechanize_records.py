@@ -397,3 +397,28 @@ def test_lever_arm_compensation_from_the_angles(tmp_path, capsys):
     assert errs["off"] > 0.1, errs                       # metres without it
     assert errs["angles"] < 1e-3 * errs["off"], errs
     assert errs["commanded"] < 1e-3 * errs["off"], errs
+
+
+def test_bracketed_csv_table_jump_and_hdf5_through_a_layout(tmp_path, capsys, rate_record):
+    """A bracketed CSV's outer column jumping 30 deg in a sample is refused (no scenario:
+    the 400 deg/s default maximum allows 4 deg at 100 Hz); the log's columns as 1-d HDF5
+    datasets read through the same layout file give the CSV's numbers."""
+    rows = ["t [s],wx [deg/s],wy [deg/s],wz [deg/s],ax [m/s^2],ay [m/s^2],az [m/s^2],"
+            "outer [deg]"]
+    rows += [f"{k * 0.01!r},0,0,0,0,0,9.8,{0.0 if k < 50 else 30.0}" for k in range(301)]
+    p = tmp_path / "r.csv"
+    p.write_text("\n".join(rows) + "\n")
+    refused(["mechanize", p, "-o", tmp_path / "o.h5", *INIT], capsys, "'outer' steps 30 deg",
+            "sample 49 to 50", "max_rate 400 deg/s", "r.csv")
+    assert not (tmp_path / "o.h5").exists()
+    from rins.io.imu_record import read_record
+    sc, d, w, csv, _ = rate_record
+    lay = _layout(tmp_path)
+    a = read_record(csv, str(lay))
+    data = np.loadtxt(csv, delimiter=",", skiprows=1)
+    names = open(csv).readline().strip().split(",")
+    with h5py.File(tmp_path / "log.h5", "w") as f:
+        for j, name in enumerate(names):
+            f[name] = data[:, j]
+    b = read_record(tmp_path / "log.h5", str(lay))
+    assert np.array_equal(a.dtheta, b.dtheta) and np.array_equal(a.angles, b.angles)
