@@ -87,6 +87,9 @@ def test_turntable_angles_are_the_encoders_readings(tmp_path):
     assert np.std(noise[:, 0]) == pytest.approx(sigma, rel=0.05)
     assert np.std(noise[:, 1]) == pytest.approx(sigma, rel=0.05)
     assert abs(np.corrcoef(noise[1:, 0], noise[:-1, 0])[0, 1]) < 0.05
+    assert abs(np.corrcoef(noise[:, 0], noise[:, 1])[0, 1]) < 0.05
+    from scipy import stats                      # Gaussian, by an independent test
+    assert stats.kstest(noise[:, 0] / sigma, "norm").pvalue > 1e-3
     # the run's nav body attitude = q_s_n (nav) through the stored angles at its rows
     from rins.rotations import euler_from_quat, quat_conj, quat_multiply
     every = sc.output_every

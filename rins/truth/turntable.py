@@ -151,8 +151,7 @@ class Turntable:
         """Encoder readings (N, 2) [rad] (outer, inner) at IMU samples k (N,) ending at
         times t (N,) [s]: the scheme's angles at t + encoder_bias + white noise. The
         encoders are read at every IMU sample; the noise of sample k depends only on (seed,
-        k) (numpy's default generator of ``SeedSequence([seed, 3, k // ENCODER_BLOCK])``),
-        so a run's output rows and its stored ``/imu/turntable_angles`` carry the same
+        k) (a counter-based generator, ``_sample_normals``), so a run's output rows and its stored ``/imu/turntable_angles`` carry the same
         reading of a sample whatever order they are drawn in."""
         a, b = self.scheme.angles(np.asarray(t, dtype=float))
         out = np.column_stack([a + self.encoder_bias[0], b + self.encoder_bias[1]])
@@ -231,20 +230,30 @@ class Turntable:
         return A @ rotation_about(self.inner_axis, b)
 
 
-#: IMU samples per block of encoder noise drawn from one seed (``encoder_readings``)
-ENCODER_BLOCK = 4096
+# SplitMix64 (Steele, Lea and Flood 2014; Java's SplittableRandom): its finaliser over a
+# counter is a counter-based generator, so the noise of any sample is drawn directly,
+# vectorised, without the draws of the samples before it (numpy's generators are streams)
+_MIX1, _MIX2 = np.uint64(0xBF58476D1CE4E5B9), np.uint64(0x94D049BB133111EB)
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+
+
+def _mix(x):
+    x = (x ^ (x >> np.uint64(30))) * _MIX1
+    x = (x ^ (x >> np.uint64(27))) * _MIX2
+    return x ^ (x >> np.uint64(31))
 
 
 def _sample_normals(k, seed):
-    """Standard normals (N, 2) of samples k (N,): row k is row k % ENCODER_BLOCK of the
-    (ENCODER_BLOCK, 2) draws of block k // ENCODER_BLOCK, whatever the other k asked."""
-    out = np.empty((k.shape[0], 2))
-    blocks = k // ENCODER_BLOCK
-    for j in np.unique(blocks):
-        on = blocks == j
-        g = np.random.default_rng(np.random.SeedSequence([int(seed), 3, int(j)]))
-        out[on] = g.standard_normal((ENCODER_BLOCK, 2))[k[on] - j * ENCODER_BLOCK]
-    return out
+    """Standard normals (N, 2) of samples k (N,), independent between samples and axes, a
+    function of (seed, k) alone: two SplitMix64 uniforms of the counter 2 k, 2 k + 1 in
+    the stream of the seed, turned into two normals by Box and Muller's transform."""
+    with np.errstate(over="ignore"):
+        key = _mix(np.array([int(seed) % 2**64], dtype=np.uint64) * _GOLDEN + np.uint64(3))
+        c = np.asarray(k, dtype=np.int64).astype(np.uint64) * np.uint64(2)
+        u1 = (_mix(key + (c + np.uint64(1)) * _GOLDEN) >> np.uint64(11)) * 2.0 ** -53
+        u2 = (_mix(key + (c + np.uint64(2)) * _GOLDEN) >> np.uint64(11)) * 2.0 ** -53
+    r = np.sqrt(-2.0 * np.log1p(-u1))          # 1 - u1 in (0, 1]: log finite
+    return np.column_stack([r * np.cos(2.0 * np.pi * u2), r * np.sin(2.0 * np.pi * u2)])
 
 
 _CONFIG_KEYS = {"scheme", "rate", "accel", "dwell", "angle", "start_angle", "axis",
