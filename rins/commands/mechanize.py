@@ -13,9 +13,12 @@ from . import base
 
 def add_arguments(p):
     p.add_argument("record", help="a rins dataset with /imu, a gnss-ins-sim or PSINS folder, "
-                                  "or a CSV (docs/motion.md)")
+                                  "a CSV or HDF5 file (any columns with --layout "
+                                  "FILE.yaml; docs/motion.md)")
     p.add_argument("-o", "--output", required=True, help="HDF5 file (the layout of rins run)")
-    p.add_argument("--scenario", default=None, help="scenario whose navigation block is used")
+    p.add_argument("--scenario", default=None,
+                   help="scenario whose navigation block is used (for an imported record its "
+                        "earth, output and turntable blocks too)")
     base.add_set_arg(p)
     p.add_argument("--init", action="append", default=[], metavar="KEY=VALUE",
                    help="initial lat, lon, h, heading, pitch, roll (the body's), vE, vN, vU, "
