@@ -389,8 +389,13 @@ def _record(path, layout, scenario, overrides, init, turntable=None):
     scheme_rate = peak_rate(tt)
     max_rate = TABLE_RATE_MARGIN * scheme_rate if scheme_rate > 0 else DEFAULT_MAX_TABLE_RATE
     noise = np.asarray(tcfg.encoder_noise, dtype=float)
-    if is_layout_file(layout):
-        rec = read_layout_record(path, layout, stream=True, max_rate=max_rate, noise=noise)
+    stream = layout if is_layout_file(layout) else None
+    if stream is None and layout == "csv" and Path(path).is_file():
+        # the rins CSV without a reference is read in blocks too (a record of any length)
+        from .io.imu_record import csv_stream_layout
+        stream = csv_stream_layout(path)
+    if stream is not None:
+        rec = read_layout_record(path, stream, stream=True, max_rate=max_rate, noise=noise)
         has_angles = rec.has_angles
     else:
         rec = read_record(path, layout)

@@ -411,8 +411,8 @@ def test_bracketed_csv_table_jump_and_hdf5_through_a_layout(tmp_path, capsys, ra
     rows += [f"{k * 0.01!r},0,0,0,0,0,9.8,{0.0 if k < 50 else 30.0}" for k in range(301)]
     p = tmp_path / "r.csv"
     p.write_text("\n".join(rows) + "\n")
-    refused(["mechanize", p, "-o", tmp_path / "o.h5", *INIT], capsys, "'outer' steps 30 deg",
-            "sample 49 to 50", "max_rate 400 deg/s", "r.csv")
+    refused(["mechanize", p, "-o", tmp_path / "o.h5", *INIT], capsys,
+            "'outer [deg]' steps 30 deg", "line 52", "max_rate 400 deg/s", "r.csv")
     assert not (tmp_path / "o.h5").exists()
     from rins.io.imu_record import read_record
     sc, d, w, csv, _ = rate_record

@@ -12,9 +12,11 @@ sections 1 and 2):
 3. ``--case big``: a ``--hours`` (24) h record at ``--rate`` (200) Hz written as a CSV
    through a layout file (a static IMU on a continuous table, its angles in a column),
    then mechanized in a fresh process: the wall time and the peak RSS of that process
-   (``resource.getrusage`` of the child), and the file's size.
+   (``resource.getrusage`` of the child), and the file's size; ``--case big-csv`` the same
+   record in the rins CSV layout (t [s], wx [deg/h] ..., outer [deg]), its layout detected.
 
-    python -m tools.records_checks [--case angles|layout|big|all] [--hours 24] [--rate 200]
+    python -m tools.records_checks [--case angles|layout|big|big-csv|all] [--hours 24]
+                                   [--rate 200]
 """
 import argparse
 import math
@@ -99,10 +101,11 @@ table: {columns: [alpha], unit: deg}
 """
 
 
-def write_big(path, hours, rate):
+def write_big(path, hours, rate, bracketed=False):
     """A static IMU at 30 deg N on a continuous 6 deg/s table about z, as point rates of
     the forward-right-down body (Earth rate and gravity turning with the table), in blocks
-    (the writer holds one block)."""
+    (the writer holds one block); bracketed: as the rins CSV layout instead (t [s], wx
+    [deg/h] ... of rins's right-forward-up body, outer [deg])."""
     n = int(round(hours * 3600 * rate)) + 1
     dt = 1.0 / rate
     lat, we, g = math.radians(30), 7.292115e-5, 9.7936
@@ -110,7 +113,8 @@ def write_big(path, hours, rate):
     f_n = np.array([0.0, 0.0, g])
     omega = math.radians(6.0)
     with open(path, "w") as f:
-        f.write("t,gx,gy,gz,ax,ay,az,alpha\n")
+        f.write("t [s],wx [deg/h],wy [deg/h],wz [deg/h],ax [m/s^2],ay [m/s^2],az [m/s^2],"
+                "outer [deg]\n" if bracketed else "t,gx,gy,gz,ax,ay,az,alpha\n")
         for a in range(0, n, 1 << 18):
             k = np.arange(a, min(n, a + (1 << 18)))
             t = k * dt
@@ -121,25 +125,26 @@ def write_big(path, hours, rate):
                                    np.full(k.shape, w_n[2] + omega)])
             f_s = np.column_stack([c * f_n[0] + s * f_n[1], -s * f_n[0] + c * f_n[1],
                                    np.full(k.shape, f_n[2])])
-            P = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+            P = np.eye(3) if bracketed else \
+                np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
             block = np.column_stack([t, np.degrees(w_s @ P) * 3600, f_s @ P,
                                      np.degrees(al)])
             np.savetxt(f, block, delimiter=",", fmt="%.12g")
     return n
 
 
-def big_case(folder, hours, rate):
+def big_case(folder, hours, rate, bracketed=False):
     csv, lay = folder / "big.csv", folder / "big.yaml"
     t0 = time.perf_counter()
-    n = write_big(csv, hours, rate)
+    n = write_big(csv, hours, rate, bracketed)
     print(f"wrote {n} rows ({csv.stat().st_size / 2**30:.2f} GiB) in "
           f"{time.perf_counter() - t0:.0f} s")
     lay.write_text(BIG_LAYOUT)
     sc = folder / "s.yaml"
     sc.write_text("navigation: {vertical: fixed, algorithm: previous_sample, samples: 1, "
                   "midpoint: false}\nturntable: {scheme: continuous, rate: 6 deg/s}\n")
-    cmd = [sys.executable, "-m", "rins.cli", "mechanize", str(csv), "--layout", str(lay),
-           "--scenario", str(sc), "-o", str(folder / "big.h5"), "--force", "-q",
+    cmd = [sys.executable, "-m", "rins.cli", "mechanize", str(csv),
+           *([] if bracketed else ["--layout", str(lay)]), "--scenario", str(sc), "-o", str(folder / "big.h5"), "--force", "-q",
            "--init", "lat=30 deg", "--init", "lon=108 deg", "--init", "h=0 m",
            "--init", "heading=0 deg", "--init", "pitch=0 deg", "--init", "roll=0 deg",
            "--init", "at-rest", "--max-memory", "4 GiB"]
@@ -152,7 +157,8 @@ def big_case(folder, hours, rate):
     import h5py
     with h5py.File(folder / "big.h5") as f:
         lat = f["nav/lat"][()]
-    print(f"mechanize of {n} rows ({hours} h at {rate} Hz): exit {r.returncode}, "
+    print(f"mechanize of {n} rows ({hours} h at {rate} Hz, "
+          f"{'the rins CSV layout' if bracketed else 'a layout file'}): exit {r.returncode}, "
           f"{wall:.1f} s wall, peak RSS {rss:.0f} MiB; latitude moved "
           f"{np.abs(lat - lat[0]).max() * 6.378e6:.3g} m (Schuler/Earth-rate terms of the "
           f"static start)")
@@ -160,7 +166,8 @@ def big_case(folder, hours, rate):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--case", default="all", choices=("angles", "layout", "big", "all"))
+    ap.add_argument("--case", default="all",
+                    choices=("angles", "layout", "big", "big-csv", "all"))
     ap.add_argument("--hours", type=float, default=24.0)
     ap.add_argument("--rate", type=float, default=200.0)
     ap.add_argument("--folder", default=None, help="work folder (default: a temporary one)")
@@ -173,6 +180,8 @@ def main():
             layout_case(d)
         if a.case in ("big", "all"):
             big_case(d, a.hours, a.rate)
+        if a.case in ("big-csv", "all"):
+            big_case(d, a.hours, a.rate, bracketed=True)
 
 
 if __name__ == "__main__":

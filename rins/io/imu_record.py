@@ -309,9 +309,9 @@ _RATES = ("wx", "wy", "wz", "ax", "ay", "az")
 _TABLE = ("outer", "inner")
 
 
-def read_csv_record(path):
-    """``ImuRecord`` of the rins CSV import layout (module docstring)."""
-    path = Path(path)
+def _csv_header(path):
+    """(header cells, group of the increments or rates, kinds) of the rins CSV layout,
+    or the one-line message of a file that fits no built-in layout."""
     with open(path, encoding="utf-8", errors="replace") as f:
         header = f.readline()
     names = [re.split(r"\s*\[", c.strip())[0] for c in header.split(",")]
@@ -319,13 +319,49 @@ def read_csv_record(path):
         # not the bracketed-unit CSV at all (e.g. 'time,gyro_x,...'): say what is read
         _fail(path, f"{FITS_NONE}; its header is '{' '.join(header.split())[:120]}'")
     group = _RATES if "wx" in names else _INCREMENTS
-    ref_req, ref_opt = FRAMES["enu"]
     kinds = dict(zip(_INCREMENTS, ["angle"] * 3 + ["velocity"] * 3))
     kinds.update(zip(_RATES, ["angular_rate"] * 3 + ["acceleration"] * 3))
     kinds.update(outer="angle", inner="angle")
+    return header.lstrip("\ufeff").rstrip("\r\n").split(","), group, kinds
+
+
+def read_csv_record(path):
+    """``ImuRecord`` of the rins CSV import layout (module docstring)."""
+    path = Path(path)
+    _, group, kinds = _csv_header(path)
+    ref_req, ref_opt = FRAMES["enu"]
     cols = read_csv_columns(path, KEY, ("t",) + group,
                             tuple(ref_req[1:]) + tuple(ref_opt) + _TABLE, kinds)
     return _columns_record(path, "csv", cols, group)
+
+
+def csv_stream_layout(path):
+    """The ``rins.io.layout.Layout`` of a rins-layout CSV without reference columns (its
+    header checked as ``read_csv_record`` checks it), so that it is read in blocks; None
+    for one with a reference (read whole: the reference is needed at the output rows)."""
+    from .layout import BODY_FRAMES, Layout
+    from .trajectory_file import parse_header
+    path = Path(path)
+    cells, group, kinds = _csv_header(path)
+    ref_req, ref_opt = FRAMES["enu"]
+    cols = parse_header(path, KEY, cells, ("t",) + group,
+                        tuple(ref_req[1:]) + tuple(ref_opt) + _TABLE, kinds)
+    if any(n in cols for n in tuple(ref_req[1:]) + tuple(ref_opt)):
+        return None
+    if "inner" in cols and "outer" not in cols:
+        _fail(path, "a column 'outer' with 'inner' (the inner angle alone has no table)")
+    cell = {n: cells[i].strip() for n, (i, _) in cols.items()}
+    kind = "rate" if group is _RATES else "increment"
+
+    def grp(names):
+        return ([cell[n] for n in names], np.array([cols[n][1] for n in names]), kind)
+    table = [n for n in _TABLE if n in cols]
+    return Layout(path=str(path), name=path.name, time=(cell["t"], cols["t"][1]), rate=None,
+                  gyro=grp(group[:3]), accel=grp(group[3:]), frame="rfu",
+                  M=BODY_FRAMES["rfu"], max_rate=None, delimiter=",", comment=None,
+                  header=True, skip_rows=0,
+                  table=([cell[n] for n in table], np.array([cols[n][1] for n in table]))
+                  if table else None)
 
 
 def _columns_record(path, layout, cols, group):
@@ -438,17 +474,17 @@ def read_record(path, layout=None, stream=False):
 
 def read_layout_record(path, layout_path, stream=False, max_rate=None, noise=(0.0, 0.0)):
     """``ImuRecord`` of the CSV or HDF5 file ``path`` through the layout file
-    ``layout_path`` (``rins.io.layout``), checked in one pass; stream: not held (see
+    ``layout_path`` (``rins.io.layout``; or a ``Layout``), checked in one pass; stream: not held (see
     ``read_record``). max_rate [rad/s], noise (2,) [rad]: the table's, for the check of
     the angle steps (the layout's ``table.max_rate`` first)."""
-    from .layout import LayoutRecord, read_layout
-    lay = read_layout(layout_path)
+    from .layout import Layout, LayoutRecord, read_layout
+    lay = layout_path if isinstance(layout_path, Layout) else read_layout(layout_path)
     p = Path(path)
     if not p.is_file():
         _fail(p, "an existing file (no such file)")
     src = LayoutRecord(p, lay, lambda expected: _fail(p, expected))
     src.scan(max_rate=max_rate, noise=noise)
-    rec = ImuRecord(str(p), str(layout_path), src.dt, None, None, None,
+    rec = ImuRecord(str(p), lay.path, src.dt, None, None, None,
                     rates=lay.gyro[2] == "rate", t0=src.t0, stream=src)
     rec.has_angles = lay.table is not None
     if not stream:

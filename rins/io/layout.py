@@ -356,8 +356,8 @@ class LayoutRecord:
                 nb = np.flatnonzero(d <= 0)
                 if nb.size:
                     i = nb[0] + 1 - off
-                    self._fail(f"increasing times in column '{lay.time[0]}'; line {line + i}, "
-                               f"t = {tt[nb[0] + 1]:.9g} is not after {tt[nb[0]]:.9g}")
+                    self._fail(f"increasing times; line {line + i}, t = {tt[nb[0] + 1]:.9g} "
+                               f"is not after {tt[nb[0]]:.9g} (column '{lay.time[0]}')")
                 if dt is None and d.size:
                     dt = float(np.median(d))
                 if d.size:
