@@ -28,7 +28,8 @@ Layouts (docs/motion.md, "Navigating a record"):
   file saved from PSINS is one: MATLAB stores the arrays transposed, both orientations
   are read).
 * a layout file (``--layout FILE.yaml``, ``rins.io.layout``): the user's own columns,
-  units and body axes of a CSV or an HDF5 file, read in blocks (any length).
+  units and body axes of a CSV or an HDF5 file, read in blocks (any length); a ``csv``
+  record without reference columns is read the same way (``csv_stream_layout``).
 
 Table angles: the ``csv`` layout's optional columns ``outer`` and ``inner`` (an angle unit
 in brackets; ``inner`` only with ``outer``), the ``hdf5`` layout's datasets of the same
