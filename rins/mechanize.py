@@ -364,14 +364,19 @@ def _scheme_turntable(extra, overrides, no_table):
 def _resolved_navigation(scenario, extra):
     """The navigation block for a record: the moving vehicle's without a scenario file;
     the file's own, its 'auto' choices (algorithm, samples, midpoint) made as for the
-    scenario itself (they depend on its motion, which a record does not carry)."""
+    scenario itself (they depend on its motion, which a record does not carry), or, for a
+    file that is not a whole scenario, as for the record (a vehicle without a motion)."""
     if "navigation" not in extra:
         return dict(MOVING_NAVIGATION)
     nav = dict(extra["navigation"] or {})
     auto = [k for k in ("algorithm", "samples", "midpoint") if nav.get(k, "auto") == "auto"]
     if auto:
         from .config import load_scenario
-        full = load_scenario(scenario).navigation
+        try:
+            full = load_scenario(scenario).navigation
+        except ScenarioError:
+            # a file of some blocks only: 'auto' then chooses for the record itself
+            return nav
         for k in auto:
             nav[k] = getattr(full, k)
     return nav
