@@ -13,9 +13,10 @@ sections 1 and 2):
    through a layout file (a static IMU on a continuous table, its angles in a column),
    then mechanized in a fresh process: the wall time and the peak RSS of that process
    (``resource.getrusage`` of the child), and the file's size; ``--case big-csv`` the same
-   record in the rins CSV layout (t [s], wx [deg/h] ..., outer [deg]), its layout detected.
+   record in the rins CSV layout (t [s], wx [deg/h] ..., outer [deg]), its layout detected;
+4. ``--case imu-cost``: the time /imu/turntable_angles adds to a run with /imu.
 
-    python -m tools.records_checks [--case angles|layout|big|big-csv|all] [--hours 24]
+    python -m tools.records_checks [--case angles|layout|big|big-csv|imu-cost|all] [--hours 24]
                                    [--rate 200]
 """
 import argparse
@@ -164,10 +165,37 @@ def big_case(folder, hours, rate, bracketed=False):
           f"static start)")
 
 
+def imu_cost_case(folder, minutes=30, repeat=3):
+    """The time /imu/turntable_angles adds to a run with /imu: the ship on dual_axis_16
+    with encoder noise, ``minutes`` long, written with and without the angles in turn
+    (``rins.dataset.table_encoders`` replaced by one that returns None), ``repeat`` pairs."""
+    import rins.dataset as ds
+    from rins.config import load_scenario
+    from rins.simulation import simulate
+    sc = load_scenario(ROOT / "scenarios" / "ship-dual-axis.yaml",
+                       [f"duration={minutes} min", "turntable.encoder.noise=[2 arcsec, 2 arcsec]",
+                        "output.imu=true"])
+    real = ds.table_encoders
+    times = {"with": [], "without": []}
+    for i in range(repeat + 1):
+        for name in ("with", "without"):
+            ds.table_encoders = real if name == "with" else (lambda sc: None)
+            t0 = time.perf_counter()
+            with ds.DatasetWriter(folder / f"{name}.h5", sc, imu=True, force=True) as w:
+                simulate(sc, sink=w.sink, imu_sink=w.imu_sink)
+            if i:                                  # the first pair compiles
+                times[name].append(time.perf_counter() - t0)
+    ds.table_encoders = real
+    print(f"ship on dual_axis_16, {minutes} min at 100 Hz with /imu ({sc.n_steps + 1} samples): "
+          f"with the angles {np.median(times['with']):.2f} s, without "
+          f"{np.median(times['without']):.2f} s (medians of {repeat}; load "
+          f"{os.getloadavg()[0]:.1f})")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--case", default="all",
-                    choices=("angles", "layout", "big", "big-csv", "all"))
+                    choices=("angles", "layout", "big", "big-csv", "imu-cost", "all"))
     ap.add_argument("--hours", type=float, default=24.0)
     ap.add_argument("--rate", type=float, default=200.0)
     ap.add_argument("--folder", default=None, help="work folder (default: a temporary one)")
@@ -182,6 +210,8 @@ def main():
             big_case(d, a.hours, a.rate)
         if a.case in ("big-csv", "all"):
             big_case(d, a.hours, a.rate, bracketed=True)
+        if a.case in ("imu-cost", "all"):
+            imu_cost_case(d)
 
 
 if __name__ == "__main__":
