@@ -44,6 +44,10 @@ Sample 0 is the first row: it only primes the two-sample algorithms (a rate reco
 sample 0 is its first rate times dt), and navigation starts at its time, t = 0.
 Without table angles the increments and rates are of the body frame b = s (no
 turntable), unless ``rins mechanize --scenario`` gives one (its commanded angles).
+
+One module of ~540 lines: the built-in layouts share the checks of times, numbers, table
+angles and the reference, and their writers (gnss-ins-sim, PSINS) sit beside the readers
+they must match; a user's layout file is ``rins.io.layout``.
 """
 import re
 from dataclasses import dataclass
