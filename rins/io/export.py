@@ -137,11 +137,14 @@ def check_layout(layout):
 
 
 def _two_axis(sc):
-    """True when scenario ``sc``'s turntable moves its inner axis (a two-axis table:
-    dual_axis_16, moves of the inner axis, an inner start angle or axis misalignment)."""
+    """True when scenario ``sc``'s turntable has an inner angle a reader needs: a table
+    that moves its inner axis (dual_axis_16, moves of the inner axis), an inner start
+    angle or axis misalignment, or an inner encoder whose bias or noise makes its reading
+    differ from 0 (the navigation used that reading)."""
     from ..truth.turntable import from_config
     tt = from_config(sc.turntable.config())
-    return bool(tt.scheme.moves_inner or np.any(tt.axis_misalignment != 0.0))
+    return bool(tt.scheme.moves_inner or np.any(tt.axis_misalignment != 0.0)
+                or sc.turntable.encoder_bias[1] != 0.0 or sc.turntable.encoder_noise[1] != 0.0)
 
 
 def _rows(h, group):

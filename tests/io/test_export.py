@@ -86,12 +86,14 @@ def test_every_group_reads_back_to_the_dataset(car):
     np.testing.assert_array_equal(v[:, 15], d["horizontal"])
     d = group(path, "imu")
     header, v = read_csv(out / "imu.csv")
+    # the car's IMU turns on a one-axis table: its encoder angles beside the increments
     assert header == ["t [s]", "dtheta_x [rad]", "dtheta_y [rad]", "dtheta_z [rad]",
-                      "dv_x [m/s]", "dv_y [m/s]", "dv_z [m/s]"]
+                      "dv_x [m/s]", "dv_y [m/s]", "dv_z [m/s]", "outer [rad]"]
     # radians and m/s as stored: '%.17g' reads back to the same bits
     np.testing.assert_array_equal(v[:, 0], d["t"])
     np.testing.assert_array_equal(v[:, 1:4], d["dtheta"])
     np.testing.assert_array_equal(v[:, 4:7], d["dv"])
+    np.testing.assert_array_equal(v[:, 7], d["turntable_angles"][:, 0])
     with h5py.File(path, "r") as f:
         gn = {k: f["aiding/gnss"][k][()] for k in ("t", "lat", "lon", "h", "v_n")}
     header, v = read_csv(out / "aiding-gnss.csv")
@@ -218,12 +220,16 @@ def add_table_angles(path, sc):
         return angles
 
 
-@pytest.mark.parametrize("scheme, inner", [("continuous", False), ("dual_axis_16", True)])
-def test_table_angle_columns(tmp_path, scheme, inner):
-    """imu.csv carries outer [rad] (and inner [rad] for the two-axis table) from
-    /imu/turntable_angles, as stored."""
+@pytest.mark.parametrize("scheme, noise, inner", [
+    ("continuous", "[20 arcsec, 0 arcsec]", False),
+    ("continuous", "[20 arcsec, 20 arcsec]", True),     # the inner encoder's reading moves
+    ("dual_axis_16", "[20 arcsec, 20 arcsec]", True)])
+def test_table_angle_columns(tmp_path, scheme, noise, inner):
+    """imu.csv carries outer [rad] (and inner [rad] where the inner reading is not 0: a
+    two-axis table, or an inner encoder with noise) from /imu/turntable_angles, as
+    stored."""
     over = ["duration=20 s", "imu.preset=none", f"turntable.scheme={scheme}",
-            "turntable.rate=6 deg/s", "turntable.encoder.noise=[20 arcsec, 20 arcsec]"]
+            "turntable.rate=6 deg/s", f"turntable.encoder.noise={noise}"]
     sc = make_dataset(tmp_path / "run.h5", SHIP, over + PREVIOUS_SAMPLE)
     angles = add_table_angles(tmp_path / "run.h5", sc)
     ex.export_dataset(tmp_path / "run.h5", tmp_path / "out", groups="imu,truth")
@@ -234,23 +240,27 @@ def test_table_angle_columns(tmp_path, scheme, inner):
     assert ("inner [deg]" in th) == inner
 
 
-@pytest.mark.xfail(strict=False, reason="rins mechanize reads the outer/inner columns of "
-                                        "imu.csv with the records work (issue 22 section 1); "
-                                        "until then its CSV reader refuses them")
 @pytest.mark.parametrize("scheme", ["continuous", "dual_axis_16"])
 def test_rotating_imu_exported_and_mechanized_reproduces_nav(tmp_path, scheme):
     """A run on a turning table (6 deg/s, encoder noise) exported with its table angles and
-    mechanized with the stored scenario and --init from the truth at t = 0: /nav (position,
-    velocity, body attitude) equals the run's to 1e-9 of each quantity's scale."""
+    mechanized with the stored scenario and --init at t = 0: /nav (position, velocity,
+    body attitude) equals the run's to 1e-9 of each quantity's scale. The run starts its
+    IMU at the true IMU attitude, and mechanize turns the --init body attitude into the
+    IMU's through the encoders' reading at sample 0, so the body attitude given is the
+    run's own at t = 0 (/nav row 0: the true IMU attitude seen through those encoders);
+    position and velocity are the truth's."""
     from rins.mechanize import mechanize_record
     over = ["duration=2 min", "imu.preset=tactical_fog", f"turntable.scheme={scheme}",
             "turntable.rate=6 deg/s", "turntable.encoder.noise=[20 arcsec, 20 arcsec]"]
     sc = make_dataset(tmp_path / "run.h5", SHIP, over + PREVIOUS_SAMPLE)
-    add_table_angles(tmp_path / "run.h5", sc)
+    with h5py.File(tmp_path / "run.h5", "r") as f:
+        assert "turntable_angles" in f["imu"]         # stored by the run itself
     ex.export_dataset(tmp_path / "run.h5", tmp_path / "out", groups="imu")
     truth, nav = group(tmp_path / "run.h5", "truth"), group(tmp_path / "run.h5", "nav")
+    init = _init(truth)
+    init.update(heading=nav["euler"][0, 0], pitch=nav["euler"][0, 1], roll=nav["euler"][0, 2])
     res, _ = mechanize_record(tmp_path / "out" / "imu.csv",
-                              scenario=tmp_path / "out" / "scenario.yaml", init=_init(truth))
+                              scenario=tmp_path / "out" / "scenario.yaml", init=init)
     assert_same_navigation(res.nav, nav, _earth.from_scenario(sc.earth))
 
 
