@@ -6,15 +6,19 @@ import pytest
 from tests.helpers import SCENARIOS
 
 
-@pytest.fixture(scope="module")
-def dataset(tmp_path_factory):
+def _written(folder, scenario, duration):
+    """A run of ``scenario`` over ``duration``, written to ``folder``/run.h5."""
     from rins.config import load_scenario
     from rins.dataset import write_dataset
     from rins.simulation import simulate
-    path = tmp_path_factory.mktemp("plot") / "ship.h5"
-    sc = load_scenario(SCENARIOS / "ship-dual-axis.yaml", ["duration=5 min"])
-    write_dataset(path, simulate(sc))
+    path = folder / "run.h5"
+    write_dataset(path, simulate(load_scenario(SCENARIOS / scenario, [f"duration={duration}"])))
     return path
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    return _written(tmp_path_factory.mktemp("plot"), "ship-dual-axis.yaml", "5 min")
 
 
 def test_png_and_html_reports_open_as_images(run_cli, tmp_path, dataset):
@@ -78,13 +82,7 @@ def _angle_panel(fig):
 
 @pytest.fixture(scope="module")
 def single_axis(tmp_path_factory):
-    from rins.config import load_scenario
-    from rins.dataset import write_dataset
-    from rins.simulation import simulate
-    path = tmp_path_factory.mktemp("plot1") / "rot.h5"
-    sc = load_scenario(SCENARIOS / "paper-3.1-rotating.yaml", ["duration=1 h"])
-    write_dataset(path, simulate(sc))
-    return path
+    return _written(tmp_path_factory.mktemp("plot1"), "paper-3.1-rotating.yaml", "1 h")
 
 
 def test_the_angles_are_wrapped_with_their_rate_and_the_inner_only_for_two_axes(

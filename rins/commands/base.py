@@ -139,17 +139,7 @@ def output_path(given, *, default=None, inputs=(), force=False, suffixes=None,
                              "only regular files: choose another -o")
         if not force:
             raise UsageError(f"output '{out}' exists; pass --force to overwrite it")
-    missing, parent = [], out.parent
-    while not parent.exists():
-        if parent.is_symlink():
-            raise UsageError(f"output '{out}': '{parent}' is a broken link")
-        missing.append(parent)
-        parent = parent.parent
-    if not parent.is_dir():
-        raise UsageError(f"output '{out}': '{parent}' is a file, not a folder")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise UsageError(f"output '{out}': the folder '{parent}' is not writable")
-    return out, missing[::-1]
+    return out, _folders_to_make(out)
 
 
 def output_folder(given, *, inputs=(), force=False, what="a folder for the files"):
@@ -187,6 +177,12 @@ def output_folder(given, *, inputs=(), force=False, what="a folder for the files
                              "write into it (files of the same names are replaced)")
         if not os.access(out, os.W_OK | os.X_OK):
             raise UsageError(f"output '{out}': the folder is not writable")
+    return out, _folders_to_make(out)
+
+
+def _folders_to_make(out):
+    """The folders above ``out`` that do not exist yet, outermost first; UsageError when
+    the first that exists is not a writable folder, or a link on the way is broken."""
     missing, parent = [], out.parent
     while not parent.exists():
         if parent.is_symlink():
@@ -197,7 +193,7 @@ def output_folder(given, *, inputs=(), force=False, what="a folder for the files
         raise UsageError(f"output '{out}': '{parent}' is a file, not a folder")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise UsageError(f"output '{out}': the folder '{parent}' is not writable")
-    return out, missing[::-1]
+    return missing[::-1]
 
 
 def _same_file(a, b):

@@ -146,41 +146,26 @@ def full_disk(tmp_path):
         subprocess.run(["umount", str(folder)], capture_output=True)
 
 
-def test_a_full_disk_under_the_filter_is_one_line_and_nothing_written(full_disk, tmp_path,
-                                                                       monkeypatch, capsys):
-    # before: 133 lines of h5py's tracebacks, then SIGSEGV (or SIGBUS) at the close
+@pytest.mark.parametrize("command, estimate, extra", [
+    ("filter", "estimate_filter", []),
+    ("mechanize", "estimate_mechanize", ["--set", "output.rate=100 Hz"])])
+def test_a_full_disk_under_a_command_is_one_line_and_nothing_written(
+        full_disk, tmp_path, monkeypatch, capsys, command, estimate, extra):
+    # before, under the filter: 133 lines of h5py's tracebacks, then SIGSEGV (or SIGBUS)
+    # at the close
     from rins.cli import main
     from rins.commands import resources
     monkeypatch.chdir(tmp_path)
     assert main(["run", str(SCENARIOS / "filter-static.yaml"), "--set", "duration=10 min",
                  "--imu", "-o", "d.h5", "-q"]) == 0
     # the estimate (an upper bound) would refuse the disk first: the disk fills meanwhile
-    real = resources.estimate_filter
-    monkeypatch.setattr(resources, "estimate_filter",
+    real = getattr(resources, estimate)
+    monkeypatch.setattr(resources, estimate,
                         lambda *a: resources.Estimate(real(*a).memory, 0.0, 1, 1.0))
     (full_disk / "keep.h5").write_bytes(b"kept" * 1000)
     capsys.readouterr()
-    status = main(["filter", "d.h5", "-o", str(full_disk / "keep.h5"), "--force", "-q"])
-    err = capsys.readouterr().err
-    assert status == 1 and err.count("\n") == 1 and "No space left on device" in err, err
-    assert (full_disk / "keep.h5").read_bytes() == b"kept" * 1000
-    assert sorted(p.name for p in full_disk.iterdir()) == ["keep.h5"]
-
-
-def test_a_full_disk_under_mechanize_is_one_line_and_nothing_written(full_disk, tmp_path,
-                                                                     monkeypatch, capsys):
-    from rins.cli import main
-    from rins.commands import resources
-    monkeypatch.chdir(tmp_path)
-    assert main(["run", str(SCENARIOS / "filter-static.yaml"), "--set", "duration=10 min",
-                 "--imu", "-o", "d.h5", "-q"]) == 0
-    real = resources.estimate_mechanize
-    monkeypatch.setattr(resources, "estimate_mechanize",
-                        lambda *a: resources.Estimate(real(*a).memory, 0.0, 1, 1.0))
-    (full_disk / "keep.h5").write_bytes(b"kept" * 1000)
-    capsys.readouterr()
-    status = main(["mechanize", "d.h5", "-o", str(full_disk / "keep.h5"), "--force", "-q",
-                   "--set", "output.rate=100 Hz"])
+    status = main([command, "d.h5", "-o", str(full_disk / "keep.h5"), "--force", "-q",
+                   *extra])
     err = capsys.readouterr().err
     assert status == 1 and err.count("\n") == 1 and "No space left on device" in err, err
     assert (full_disk / "keep.h5").read_bytes() == b"kept" * 1000
