@@ -539,6 +539,10 @@ def plot(result, path, fits=None):
                               label=f"fit: {label}")
         ax.set_ylim(adev[:, a][adev[:, a] > 0].min() / k / 3, top / k)
         ax.legend(fontsize=7, loc="best")
+    hours = result["duration"] / 3600.0
+    span = f"{hours:.4g} h" if hours >= 1 else f"{result['duration'] / 60.0:.4g} min"
+    what = str(result.get("what") or "the record").replace("$", r"\$")
+    fig.suptitle(f"Allan deviation of {what}: {span} at {1.0 / result['dt']:.4g} Hz")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
