@@ -401,3 +401,27 @@ def test_a_turning_table_makes_the_scale_factor_state_observable(tmp_path, capsy
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and phrase in err, err
     assert not (tmp_path / "x.h5").exists()
+
+
+def test_the_epoch_nis_of_sequential_scalar_updates_is_the_joint_nis():
+    # what /innovation/<sensor>/epoch/nis stores (the sum of nu^2 / S of the epoch's
+    # scalar updates, filterpy's sequential updates) against the batch NIS nu' S^-1 nu of
+    # the same epoch's rows at once, S = H P H' + R: equal for independent rows
+    from filterpy.kalman import KalmanFilter
+    rng = np.random.default_rng(5)
+    n, m = 9, 6
+    A = rng.normal(size=(n, n))
+    P = A @ A.T + n * np.eye(n)
+    H = rng.normal(size=(m, n))
+    R = np.diag(rng.uniform(0.5, 2.0, m))
+    x = rng.normal(size=n)
+    z = H @ x + rng.normal(size=m)
+    nu = z - H @ x
+    joint = nu @ np.linalg.solve(H @ P @ H.T + R, nu)
+    kf = KalmanFilter(dim_x=n, dim_z=1)
+    kf.x, kf.P = x[:, None].copy(), P.copy()
+    seq = 0.0
+    for i in range(m):
+        kf.update(np.array([[z[i]]]), R=np.array([[R[i, i]]]), H=H[i][None, :])
+        seq += float(kf.y[0, 0]) ** 2 / float(kf.S[0, 0])
+    assert seq == pytest.approx(joint, rel=1e-10)
