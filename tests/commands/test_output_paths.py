@@ -229,3 +229,26 @@ def test_hdf5s_own_failed_write_in_the_sweep_assembly_is_one_line(tmp_path, monk
     assert status == 1 and err.count("\n") == 1 and "HDF5 write failed" in err, err
     assert "runs are kept" in err and not (tmp_path / "s.h5").exists()
     assert not list(tmp_path.glob("s.h5.*.tmp"))
+
+
+def test_a_full_disk_under_export_is_one_line_and_the_folder_as_it_was(full_disk, tmp_path,
+                                                                       monkeypatch, capsys):
+    from rins.cli import main
+    from rins.commands import resources
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", str(SCENARIOS / "filter-static.yaml"), "--set", "duration=10 min",
+                 "--imu", "-o", "d.h5", "-q"]) == 0
+    real = resources.estimate_export
+    monkeypatch.setattr(resources, "estimate_export",
+                        lambda *a, **k: resources.Estimate(real(*a, **k).memory, 0.0, 1, 1.0))
+    folder = full_disk / "csv"
+    folder.mkdir()
+    (folder / "truth.csv").write_bytes(b"kept")
+    capsys.readouterr()
+    status = main(["export", "d.h5", "-o", str(folder), "--groups", "truth,imu", "--force",
+                   "-q"])
+    err = capsys.readouterr().err
+    assert status == 1 and err.count("\n") == 1 and "No space left on device" in err, err
+    assert sorted(p.name for p in full_disk.iterdir()) == ["csv"]
+    assert sorted(p.name for p in folder.iterdir()) == ["truth.csv"]
+    assert (folder / "truth.csv").read_bytes() == b"kept"
