@@ -9,8 +9,8 @@ epochs, runs), float64 throughout:
 
 * memory: the process itself, the general generator's read-ahead blocks and the
   writer's blocks in flight (``STREAM_MEMORY``): the output streams to the file in
-  blocks, so nothing grows with the run (60 h at 10 Hz output and 1000 h at 1 Hz peak
-  at 240-244 MB, ``python -m tools.bench`` section 6). ``ROW_MEMORY`` is what a
+  blocks, so nothing grows with the run (``python -m tools.bench`` section 6 prints the
+  peak RSS of 60 h at 1 and 10 Hz output and of 1000 h at 1 Hz). ``ROW_MEMORY`` is what a
   ``Result`` held whole (``simulate`` without a sink, ``rins validate``) costs per
   output row;
 * disk: the output groups per row (``ROW_DISK``, uncompressed: an upper bound) and, with
@@ -29,8 +29,13 @@ from dataclasses import dataclass
 
 BASE_MEMORY = 250 * 2**20        # B: interpreter, libraries, kernels, chunk buffers
 FILE_DISK = 512 * 2**10          # B: an HDF5 file's own: metadata, scales, the scenario
-STREAM_MEMORY = 100 * 2**20      # B: output blocks being post-processed and encoded
-READ_AHEAD_MEMORY = 80 * 2**20   # B: three 2^18-sample blocks of 9 channels (general path)
+STREAM_MEMORY = 60 * 2**20       # B: output blocks being post-processed and encoded
+# B: a record read in blocks beside the output blocks (rins mechanize; 24 h of a 200 Hz
+# CSV peaks at 328 MiB, python -m tools.records_checks --case big)
+RECORD_STREAM_MEMORY = 100 * 2**20
+# the general path's read-ahead: three blocks of up to 2^18 samples of 9 channels
+# (``rins.truth.general.READ_AHEAD_BLOCK``; a shorter run's blocks are as long as it)
+READ_AHEAD_BLOCKS, READ_AHEAD_SAMPLES, READ_AHEAD_SAMPLE_BYTES = 3, 1 << 18, 9 * 8
 # B per output row of a ``Result`` held whole: ``rins.simulation.RESULT_ROW_BYTES``, the
 # library's own check, repeated (a test holds them equal) so that estimating imports no
 # numba
@@ -151,7 +156,9 @@ def estimate(sc, store_imu=False, streaming=True):
 def estimate_run(sc, store_imu=False, streaming=True):
     """The ``Estimate`` of ``rins run`` (``streaming``) or of ``simulate`` held whole."""
     general = _general(sc)
-    memory = BASE_MEMORY + (READ_AHEAD_MEMORY if general else 0) + (
+    read_ahead = READ_AHEAD_BLOCKS * min(sc.n_steps + 1, READ_AHEAD_SAMPLES) * \
+        READ_AHEAD_SAMPLE_BYTES
+    memory = BASE_MEMORY + (read_ahead if general else 0) + (
         STREAM_MEMORY if streaming else sc.n_out * ROW_MEMORY)
     disk = FILE_DISK + sc.n_out * ROW_DISK + (
         (sc.n_steps + 1) * IMU_SAMPLE_DISK if store_imu else 0)
@@ -203,7 +210,7 @@ def estimate_filter(sc, updates_per_s):
 
 def estimate_mechanize(sc):
     """``rins mechanize`` of a record of scenario ``sc``'s length, streamed to the file."""
-    memory = BASE_MEMORY + STREAM_MEMORY
+    memory = BASE_MEMORY + RECORD_STREAM_MEMORY
     return Estimate(memory, FILE_DISK + sc.n_out * ROW_DISK, 1,
                     _seconds(mechanize_start=1, mechanize_sample=sc.n_steps, row=sc.n_out))
 
