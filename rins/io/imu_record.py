@@ -56,6 +56,7 @@ from pathlib import Path
 import numpy as np
 
 from ..exceptions import ScenarioError
+from .layout import trapezoid as _trapezoid
 from .trajectory_file import FRAMES, check_log, column_factor, read_csv_columns
 
 KEY = "RECORD"
@@ -177,14 +178,6 @@ def _finite(path, name, a, where="line", first=2):
     if bad.size:
         _fail(path, f"finite numbers; {where} {bad[0][0] + first}, column '{name}' is "
                     f"{a[tuple(bad[0])]}")
-
-
-def _trapezoid(w, dt):
-    """Increments (n, 3) of point rates w (n, 3) at the row times: sample 0 = w_0 dt."""
-    out = np.empty_like(w)
-    out[0] = w[0] * dt
-    out[1:] = 0.5 * (w[1:] + w[:-1]) * dt
-    return out
 
 
 _PAREN = re.compile(r"^\s*([A-Za-z_]\w*)\s*\((.*)\)\s*$")

@@ -411,8 +411,8 @@ class LayoutRecord:
         for _, raw in self._raw_blocks():
             w = raw[:, gi:gi + 3] * lay.gyro[1] @ M.T
             f = raw[:, gi + 3:gi + 6] * lay.accel[1] @ M.T
-            th = _integrate(w, prev[0] if prev else None, dt) if lay.gyro[2] == "rate" else w
-            dv = _integrate(f, prev[1] if prev else None, dt) if lay.accel[2] == "rate" else f
+            th = trapezoid(w, dt, prev[0] if prev else None) if lay.gyro[2] == "rate" else w
+            dv = trapezoid(f, dt, prev[1] if prev else None) if lay.accel[2] == "rate" else f
             prev = (w[-1].copy(), f[-1].copy())
             ang = None
             if lay.table:
@@ -421,9 +421,10 @@ class LayoutRecord:
             yield np.ascontiguousarray(th), np.ascontiguousarray(dv), ang
 
 
-def _integrate(w, before, dt):
-    """Trapezoid increments of point rates w (m, 3) with the row before (None: the first
-    row of the record, whose sample is w_0 dt)."""
+def trapezoid(w, dt, before=None):
+    """Increments (n, 3) of point rates w (n, 3) at the row times: the trapezoid with the
+    row before (``before``, the last row of the previous block of a streamed record), or
+    for the first row of a record (None) w_0 dt."""
     out = np.empty_like(w)
     out[0] = w[0] * dt if before is None else 0.5 * (w[0] + before) * dt
     out[1:] = 0.5 * (w[1:] + w[:-1]) * dt
