@@ -10,7 +10,7 @@ import numpy as np
 from ..exceptions import ScenarioError
 from ..io.imu_record import KEY
 from ..rotations import quat_multiply
-from ..truth.schemes import rotation_about
+from ..truth.turntable import table_rates_s
 
 
 class RecordTable:
@@ -76,11 +76,11 @@ class RecordTable:
         return 0.5 * (a[1:] + a[:-1]) * dt
 
     def q_s_b(self, ang):
-        tt = self.tt
-        q = tt._q_axis(tt.outer_axis, ang[:, 0])
-        if not self.inner:
-            return q
-        return quat_multiply(q, tt._q_axis(tt.inner_axis, ang[:, 1]))
+        """C_s^b (N, 4) on the nominal axes from angles (N, 2) [rad], the inner one only
+        when used (``Turntable.q_s_b_nominal``)."""
+        q = self.tt._q_axis(self.tt.outer_axis, ang[:, 0])
+        return quat_multiply(q, self.tt._q_axis(self.tt.inner_axis, ang[:, 1])) \
+            if self.inner else q
 
 
 class SequentialSamples:
@@ -135,16 +135,11 @@ def lever_arm_accel(tt, ang, rate, accel, inner):
     2) [rad, rad/s, rad/s^2] (outer, inner; the inner ones used when ``inner``); r its
     lever_arm (s frame). omega = alpha_dot R(u_in, beta)^T u_out + beta_dot u_in, its rate
     as ``Turntable.omegadot_bs_s``."""
-    u_out, u_in = tt.outer_axis, tt.inner_axis
-    if inner:
-        v = np.swapaxes(rotation_about(u_in, ang[:, 1]), -1, -2) @ u_out
-        ad, bd, add, bdd = rate[:, 0:1], rate[:, 1:2], accel[:, 0:1], accel[:, 1:2]
-    else:
-        v = np.broadcast_to(u_out, (ang.shape[0], 3))
-        ad, add = rate[:, 0:1], accel[:, 0:1]
-        bd = bdd = np.zeros_like(ad)
-    w = ad * v + bd * u_in
-    wd = add * v - (ad * bd) * np.cross(u_in, v) + bdd * u_in
+    n = ang.shape[0]
+    zero = np.zeros(n)
+    w, wd = table_rates_s(tt.outer_axis, tt.inner_axis, ang[:, 1] if inner else zero,
+                          rate[:, 0], rate[:, 1] if inner else zero,
+                          accel[:, 0], accel[:, 1] if inner else zero)
     r = tt.lever_arm
     return np.cross(wd, r) + np.cross(w, np.cross(w, r))
 

@@ -19,6 +19,20 @@ from ..rotations import quat_multiply
 from .schemes import INDEXING_PRESETS, PRESETS, Scheme, _number, _unit_axis, preset, rotation_about
 
 
+def table_rates_s(u_out, u_in, beta, ad, bd, add=None, bdd=None):
+    """(omega, omegadot) (N, 3) of s relative to b in s coordinates [rad/s, rad/s^2] of a
+    gimbal with outer axis u_out and inner axis u_in (3,) at inner angle beta (N,) [rad],
+    gimbal rates ad, bd (N,) [rad/s] and accelerations add, bdd (N,) [rad/s^2] (omegadot
+    None without them): omega = ad R(u_in, beta)^T u_out + bd u_in and
+    omegadot = add R^T u_out - ad bd u_in x (R^T u_out) + bdd u_in."""
+    v = np.swapaxes(rotation_about(u_in, beta), -1, -2) @ u_out
+    w = ad[..., None] * v + bd[..., None] * u_in
+    if add is None:
+        return w, None
+    wd = add[..., None] * v - (ad * bd)[..., None] * np.cross(u_in, v) + bdd[..., None] * u_in
+    return w, wd
+
+
 def _pair(v, field):
     if isinstance(v, Real) and not isinstance(v, bool):
         v = (v, v)
@@ -166,9 +180,7 @@ class Turntable:
         """
         a, b = self.scheme.angles(t)
         ad, bd = self.scheme.rates(t)
-        u = self.inner_axis_true
-        Bt = np.swapaxes(rotation_about(u, b), -1, -2)
-        return ad[..., None] * (Bt @ self.outer_axis) + bd[..., None] * u
+        return table_rates_s(self.outer_axis, self.inner_axis_true, b, ad, bd)[0]
 
     def omegadot_bs_s(self, t):
         """Time derivative of the s coordinates of omega_bs_s (N, 3) [rad/s^2].
@@ -180,10 +192,7 @@ class Turntable:
         a, b = self.scheme.angles(t)
         ad, bd = self.scheme.rates(t)
         add, bdd = self.scheme.accels(t)
-        u = self.inner_axis_true
-        v = np.swapaxes(rotation_about(u, b), -1, -2) @ self.outer_axis
-        return (add[..., None] * v - (ad * bd)[..., None] * np.cross(u, v)
-                + bdd[..., None] * u)
+        return table_rates_s(self.outer_axis, self.inner_axis_true, b, ad, bd, add, bdd)[1]
 
     def lever_arm_accel_s(self, t):
         """Acceleration of the IMU point relative to the rotation centre, in s (N, 3) [m/s^2].
