@@ -21,7 +21,9 @@ def add_arguments(p):
                         "position (default: every stream in the file)")
     p.add_argument("--states", default="", metavar="NAMES",
                    help="further error states, comma-separated: scale_factor (both), "
-                        "gyro_scale_factor, accel_scale_factor (default: none)")
+                        "gyro_scale_factor, accel_scale_factor, misalignment (both), "
+                        "gyro_misalignment, accel_misalignment, g_sensitivity "
+                        "(default: none)")
 
 
 def main(args):

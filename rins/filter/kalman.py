@@ -26,8 +26,7 @@ solution, with f^n from the change of the computed velocity over the step and C_
 the middle of the step.
 
 Left out (docs/dataset.md lists them): encoder errors (the turntable attitude is the
-commanded one), the GNSS lever arm's sensitivity to phi, scale-factor and g-sensitivity
-states (``ErrorStateModel`` has scale-factor states; the filter does not switch them on).
+commanded one), the GNSS lever arm's sensitivity to phi, scale-factor asymmetry.
 
 One module of some 540 lines on purpose: the reading of the dataset, the loop of stops
 (mechanize, predict, update, feed back) and the assembly of the result share the state
@@ -48,7 +47,7 @@ from ..nav.error_series import navigation_errors
 from ..nav.state import initial_state, new_hist
 from ..rotations import (dcm_from_euler, dcm_from_quat, euler_from_quat, quat_conj,
                          quat_from_dcm, quat_from_rotvec_np, quat_multiply, rotvec_from_quat)
-from ..theory.error_state import BA, BG, ErrorStateModel, discretize
+from ..theory.error_state import AXES, BA, BG, PAIRS, ErrorStateModel, discretize
 from ..truth.turntable import from_config
 from . import measurements as meas
 
@@ -63,8 +62,10 @@ class FilterOptions:
     velocity [m/s], position [m] likewise; gyro and accelerometer bias vs sqrt(bias^2 +
     turn_on_bias^2) of the IMU block; the baro bias [m] and odometer scale factor [-] vs
     the stream's attributes. max_step [s]: the longest covariance step. states: further
-    error states switched on (``STATES``: the gyro and accelerometer scale factors), their
-    1-sigma prior the larger of ``scale_factor`` [-] and the scenario's |scale factor|."""
+    error states switched on (``STATES``: the gyro and accelerometer scale factors and
+    misalignments, the gyros' g-sensitivity), their 1-sigma prior the larger of the floor
+    here and the scenario's |value| per term: ``scale_factor`` [-], ``misalignment``
+    [rad], ``g_sensitivity`` [rad/s per m/s^2]."""
     attitude: tuple = (20 * ARCSEC_RAD, 20 * ARCSEC_RAD, 0.5 * DEG_RAD)
     velocity: float = 0.01
     position: float = 0.1
@@ -76,32 +77,39 @@ class FilterOptions:
     markov: bool = True
     states: tuple = ()
     scale_factor: float = 1e-5
+    misalignment: float = 10.0 * ARCSEC_RAD
+    g_sensitivity: float = 0.01 * DEG_H_RAD_S / 9.80665
 
 
 #: the further error states ``FilterOptions.states`` (``rins filter --states``) switches
-#: on; ``scale_factor`` is both
-STATES = ("gyro_scale_factor", "accel_scale_factor")
+#: on, each a constant block of ``ErrorStateModel``
+STATES = ("gyro_scale_factor", "accel_scale_factor", "gyro_misalignment",
+          "accel_misalignment", "g_sensitivity")
+#: the words that name two of them
+GROUPS = {"scale_factor": ("gyro_scale_factor", "accel_scale_factor"),
+          "misalignment": ("gyro_misalignment", "accel_misalignment")}
 #: error terms rins simulates that the filter's error-state model does not hold
-NOT_MODELLED = ("gyro_misalignment", "accel_misalignment", "misalignment", "g_sensitivity")
+NOT_MODELLED = ("scale_factor_asymmetry", "gyro_scale_factor_asymmetry",
+                "accel_scale_factor_asymmetry", "turn_on_bias")
 
 
 def parse_states(names):
     """The tuple of ``STATES`` that ``names`` (an iterable of words) asks for; ValueError
     (one line) for a word that is not one of them."""
     out = []
+    known = ", ".join(tuple(GROUPS) + STATES)
     for w in names:
-        if w == "scale_factor":
-            out += list(STATES)
+        if w in GROUPS:
+            out += list(GROUPS[w])
         elif w in STATES:
             out.append(w)
         elif w in NOT_MODELLED:
             raise ValueError(f"--states: '{w}' is simulated but not a state of the filter's "
-                             f"error-state model (rins.theory.error_state); it has "
-                             f"{', '.join(('scale_factor',) + STATES)}")
+                             f"error-state model (rins.theory.error_state); it has {known}")
         else:
-            raise ValueError(f"--states: got '{w}', expected names from "
-                             f"{', '.join(('scale_factor',) + STATES)}")
-    return tuple(dict.fromkeys(out))
+            raise ValueError(f"--states: got '{w}', expected names from {known}")
+    # the model's order, so that a state's index does not depend on how it was asked
+    return tuple(k for k in STATES if k in out)
 
 
 @dataclass
@@ -137,9 +145,10 @@ class FilterResult:
 
     def learned(self):
         """[(state, axis)] of the sensor error states whose 1-sigma fell below half their
-        prior by the end: the states the run made observable."""
-        return [(k, "xyz"[i]) for k, s0 in self.prior.items()
-                for i in range(3) if self.sigma[k][-1, i] < 0.5 * s0[i]]
+        prior by the end: the states the run made observable (axis: x, y, z, or the term
+        of a matrix, e.g. xy)."""
+        return [(k, AXES[len(s0)][i]) for k, s0 in self.prior.items()
+                for i in range(len(s0)) if self.sigma[k][-1, i] < 0.5 * s0[i]]
 
 
 def _read_dataset(path, aiding):
@@ -207,9 +216,7 @@ def _model(sc, aiding, opts):
     """The error-state model with the aiding sensors' error states appended (the baro
     bias, a random walk; the odometer scale factor, a constant): (model, n, {state name:
     index})."""
-    model = ErrorStateModel.from_scenario(sc, markov=opts.markov)
-    model = replace(model, gyro_scale_factor="gyro_scale_factor" in opts.states,
-                    accel_scale_factor="accel_scale_factor" in opts.states)
+    model = ErrorStateModel.from_scenario(sc, markov=opts.markov, states=opts.states)
     extra = {}
     for name, (sensor, _, _) in SENSOR_STATES.items():
         if sensor in aiding:
@@ -230,15 +237,60 @@ def _prior(sc, model, n, extra, streams, opts, fix_p):
     if sc.navigation.vertical == "fixed":
         P[5, 5] = P[8, 8] = 0.0
     for name, sl in model.blocks:
-        if name.endswith("_scale_factor"):
-            block = g if name.startswith("gyro") else a
-            P[sl, sl] = np.diag(np.maximum(opts.scale_factor,
-                                           np.abs(block.scale_factor)) ** 2)
+        if name in STATES:
+            P[sl, sl] = np.diag(np.maximum(_floor(opts, name), np.abs(_scenario_terms(sc, name)))
+                                ** 2)
     for name, i in extra.items():
         sensor, prior, _ = SENSOR_STATES[name]
         floor = opts.baro_bias if sensor == "baro" else opts.odometer_scale_factor
         P[i, i] = max(floor, abs(float(streams[sensor][1][prior]))) ** 2
     return P
+
+
+def _floor(opts, name):
+    """The prior's floor of a constant block ``name`` of ``STATES``."""
+    return getattr(opts, name.split("_", 1)[1] if name != "g_sensitivity" else name)
+
+
+def _scenario_terms(sc, name):
+    """The scenario's values of the terms of block ``name`` (the truth's, SI), in the
+    block's order: scale factors (3,), misalignment pairs (6,), G_g row-major (9,)."""
+    if name == "g_sensitivity":
+        return np.asarray(sc.imu.gyro.g_sensitivity, float).reshape(3, 3).ravel()
+    block = sc.imu.gyro if name.startswith("gyro") else sc.imu.accel
+    if name.endswith("_scale_factor"):
+        return np.asarray(block.scale_factor, float)
+    M = np.asarray(block.misalignment, float)
+    return np.array([M[r, c] for r, c in PAIRS])
+
+
+def _matrices(hat):
+    """(D_g, D_a, G_g): the estimated I + scale factor + misalignment of each triad and
+    the g-sensitivity from the constant blocks' estimates ``hat``; None where no block
+    is estimated, the scale factors alone as a (3,) vector (compensated by division)."""
+    out = []
+    for triad in ("gyro", "accel"):
+        sf, mis = hat.get(f"{triad}_scale_factor"), hat.get(f"{triad}_misalignment")
+        if mis is None:
+            out.append(None if sf is None else 1.0 + sf)
+            continue
+        D = np.eye(3) + (np.diag(sf) if sf is not None else 0.0)
+        for k, (r, c) in enumerate(PAIRS):
+            D[r, c] += mis[k]
+        out.append(D)
+    gs = hat.get("g_sensitivity")
+    out.append(None if gs is None else gs.reshape(3, 3))
+    return out
+
+
+def _compensate(x, D):
+    """Rows ``x`` (n, 3) of measured increments through (I + D)^-1 (D from ``_matrices``)."""
+    if D is None:
+        return x
+    if D.ndim == 1:
+        x /= D
+        return x
+    return np.linalg.solve(D, x.T).T
 
 
 class _ImuReader:
@@ -344,11 +396,12 @@ def _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter, protect)
     Q = model.Q()
     b_g, b_a = np.zeros(3), np.zeros(3)
     markov_hat = {s.start: np.zeros(3) for s in gyro_blocks + accel_blocks}
-    # the scale-factor states' estimates, fed back as (measured - bias) / (1 + sf)
-    sf_blocks = {name: sl for name, sl in model.blocks if name.endswith("_scale_factor")}
-    sf_hat = {name: np.zeros(3) for name in sf_blocks}
-    est_sf = {name: np.zeros((sc.n_out, 3)) for name in sf_blocks}
-    var_sf = {name: np.zeros((sc.n_out, 3)) for name in sf_blocks}
+    # the constant states' estimates (scale factors, misalignments, g-sensitivity), fed
+    # back as (I + sf + M)^-1 (measured - bias [- G_g dv])
+    sf_blocks = {name: sl for name, sl in model.blocks if name in STATES}
+    sf_hat = {name: np.zeros(sl.stop - sl.start) for name, sl in sf_blocks.items()}
+    est_sf = {name: np.zeros((sc.n_out, sl.stop - sl.start)) for name, sl in sf_blocks.items()}
+    var_sf = {name: np.zeros((sc.n_out, sl.stop - sl.start)) for name, sl in sf_blocks.items()}
     # the sensor states' estimates (fed back like the IMU biases) and random walks
     sensor_hat = {name: 0.0 for name in extra}
     sensor_q = {name: float(streams[SENSOR_STATES[name][0]][1][SENSOR_STATES[name][2]]) ** 2
@@ -396,10 +449,12 @@ def _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter, protect)
         ba_tot = b_a + sum((markov_hat[s.start] for s in accel_blocks), np.zeros(3))
         th -= bg_tot * dt
         dv -= ba_tot * dt
-        if "gyro_scale_factor" in sf_hat:
-            th /= 1.0 + sf_hat["gyro_scale_factor"]
-        if "accel_scale_factor" in sf_hat:
-            dv /= 1.0 + sf_hat["accel_scale_factor"]
+        if sf_hat:
+            D_g, D_a, G_g = _matrices(sf_hat)
+            dv = _compensate(dv, D_a)
+            if G_g is not None:
+                th -= dv @ G_g.T
+            th = _compensate(th, D_g)
         v_before = state[4:7].copy()
         q_before = state[0:4].copy()
         if general:

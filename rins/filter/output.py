@@ -6,7 +6,9 @@ truth), and beside them
   ``dlat``, ``dlon`` [rad], ``dh`` [m], ``gyro_bias`` (N, 3) [rad/s], ``accel_bias`` (N, 3)
   [m/s^2] (IMU frame), and ``north``, ``east``, ``up`` [m] on the axes of ``/error``;
 * ``/estimate``: ``gyro_bias``, ``accel_bias`` (N, 3), the total bias estimates, IMU frame;
-  ``gyro_scale_factor``, ``accel_scale_factor`` (N, 3) [-] with ``--states scale_factor``;
+  ``gyro_scale_factor``, ``accel_scale_factor`` (N, 3) [-] with ``--states scale_factor``,
+  ``gyro_misalignment``, ``accel_misalignment`` (N, 6) [rad] (xy, xz, yx, yz, zx, zy) with
+  ``--states misalignment``, ``g_sensitivity`` (N, 9) [rad/s per m/s^2] (row-major);
   ``baro_bias`` [m], ``odometer_scale_factor`` [-] (N,) when those streams are fused (and
   their 1-sigma under ``/sigma``);
 * ``/nees``: ``nees`` (N,), the normalised estimation error squared of the navigation
@@ -54,6 +56,12 @@ _EPOCH_META = {
 _SCALE_FACTOR_META = {
     "gyro_scale_factor": ("1", "s", "gyro scale-factor error x, y, z"),
     "accel_scale_factor": ("1", "s", "accelerometer scale-factor error x, y, z"),
+    "gyro_misalignment": ("rad", "s", "gyro misalignment M[i, j], columns xy, xz, yx, yz, "
+                          "zx, zy"),
+    "accel_misalignment": ("rad", "s", "accelerometer misalignment M[i, j], columns xy, "
+                           "xz, yx, yz, zx, zy"),
+    "g_sensitivity": ("rad/s/(m/s^2)", "s", "gyro g-sensitivity G_g[i, j], columns xx, "
+                      "xy, xz, yx, yy, yz, zx, zy, zz (row-major)"),
 }
 _SENSOR_META = {
     "baro_bias": ("m", "-", "baro bias"),
@@ -94,13 +102,15 @@ def write_estimate(path, result, *, force=False, before_commit=None, dataset="")
             **{k: (result.sigma[k], m, d) for k, (m, d) in _SIGMA_META.items()},
             **{k: (result.sigma[k], (u, f, "filter 1-sigma of the " + t), None)
                for k, (u, f, t) in _SENSOR_META.items() if k in sensor},
-            **{k: (result.sigma[k], (u, f, "filter 1-sigma of the " + t), "xyz")
+            **{k: (result.sigma[k], (u, f, "filter 1-sigma of the " + t),
+                   "xyz" if result.sigma[k].shape[1] == 3 else None)
                for k, (u, f, t) in sf.items()}})
         w.add_group("estimate", result.t, {
             **{k: (result.estimate[k], m, d) for k, (m, d) in _ESTIMATE_META.items()},
             **{k: (result.estimate[k], (u, f, "estimated " + t), None)
                for k, (u, f, t) in _SENSOR_META.items() if k in sensor},
-            **{k: (result.estimate[k], (u, f, "estimated " + t), "xyz")
+            **{k: (result.estimate[k], (u, f, "estimated " + t),
+                   "xyz" if result.estimate[k].shape[1] == 3 else None)
                for k, (u, f, t) in sf.items()}})
         g = w.add_group("nees", result.t, {"nees": (result.nees, (
             "1", "-", "normalised estimation error squared of the navigation states"), None)})

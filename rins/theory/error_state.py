@@ -9,7 +9,10 @@ and ``rins.theory.linear``:
     b_g   [rad/s] (3) gyro bias, IMU frame s (a gyro that reads too high has b_g > 0)
     b_a   [m/s^2] (3) accelerometer bias, IMU frame s
     ...   optional: first-order Gauss-Markov bias states (``Markov``, three per process),
-          gyro and accelerometer scale-factor errors (three each, [-])
+          gyro and accelerometer scale-factor errors (three each, [-]), misalignments
+          (the six off-diagonal terms of each triad's matrix M [rad], in the order of
+          ``PAIRS``) and the gyros' g-sensitivity (the nine terms of G_g [rad/s per
+          m/s^2], row-major): measured = (I + diag(sf) + M) true + G_g f + bias
 
 Continuous model x' = F(t) x + G(t) w, E[w w^T] = Q delta(t - t'), with w = [gyro white
 noise (s), accel white noise (s), bias random walks, Gauss-Markov drives]. On a moving
@@ -49,6 +52,11 @@ from ..core.earth import gravity, radii
 BASE_NAMES = ("phiE", "phiN", "phiU", "dvE", "dvN", "dvU", "dL", "dlam", "dh",
               "bgx", "bgy", "bgz", "bax", "bay", "baz")
 PHI, DV, POS, BG, BA = slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12), slice(12, 15)
+#: (row, column) of the misalignment terms, the order of docs/scenario.md: xy, xz, yx, yz, zx, zy
+PAIRS = ((0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1))
+#: the axis labels of each kind of appended block
+AXES = {3: tuple("xyz"), 6: ("xy", "xz", "yx", "yz", "zx", "zy"),
+        9: ("xx", "xy", "xz", "yx", "yy", "yz", "zx", "zy", "zz")}
 
 
 def skew(v):
@@ -76,7 +84,7 @@ class Markov:
 class NavPoint:
     """The reference trajectory at one time: lat [rad], h [m], v_n (3,) [m/s ENU], f_n (3,)
     [m/s^2 ENU], C_s_n (3, 3); omega_is_s, f_s (3,) (IMU rate and specific force in s)
-    for the scale-factor states."""
+    for the scale-factor, misalignment and g-sensitivity states."""
     lat: float
     h: float
     v_n: np.ndarray
@@ -95,7 +103,9 @@ class ErrorStateModel:
     gyro_bias_rw, accel_bias_rw (3,) random walk of the constant-bias states
     [rad/s/sqrt(s), m/s^2/sqrt(s)]; gyro_markov, accel_markov: ``Markov`` processes whose
     states are appended (each enters like the bias); gyro_scale_factor,
-    accel_scale_factor: append three constant scale-factor states each."""
+    accel_scale_factor: append three constant scale-factor states each;
+    gyro_misalignment, accel_misalignment: six constant misalignment states each
+    (``PAIRS``); g_sensitivity: the nine constant terms of the gyros' G_g."""
     earth: np.ndarray = field(default_factory=_earth.wgs84)
     vertical: str = "free"
     gyro_noise: np.ndarray = (0.0, 0.0, 0.0)
@@ -106,6 +116,9 @@ class ErrorStateModel:
     accel_markov: tuple = ()
     gyro_scale_factor: bool = False
     accel_scale_factor: bool = False
+    gyro_misalignment: bool = False
+    accel_misalignment: bool = False
+    g_sensitivity: bool = False
 
     def __post_init__(self):
         if self.vertical not in ("free", "fixed"):
@@ -131,18 +144,23 @@ class ErrorStateModel:
         if self.accel_scale_factor:
             out.append(("accel_scale_factor", slice(i, i + 3)))
             i += 3
+        for name, width in (("gyro_misalignment", 6), ("accel_misalignment", 6),
+                            ("g_sensitivity", 9)):
+            if getattr(self, name):
+                out.append((name, slice(i, i + width)))
+                i += width
         return out
 
     @property
     def n(self):
         """Number of states."""
-        return 15 + 3 * len(self.blocks)
+        return 15 + sum(s.stop - s.start for _, s in self.blocks)
 
     @property
     def names(self):
         out = list(BASE_NAMES)
-        for name, _ in self.blocks:
-            out += [f"{name}_{a}" for a in "xyz"]
+        for name, s in self.blocks:
+            out += [f"{name}_{a}" for a in AXES[s.stop - s.start]]
         return tuple(out)
 
     @property
@@ -203,6 +221,18 @@ class ErrorStateModel:
                 F[PHI, s] = -C * np.asarray(p.omega_is_s, float)     # C diag(omega)
             elif name == "accel_scale_factor":
                 F[DV, s] = C * np.asarray(p.f_s, float)
+            elif name.endswith("_misalignment"):
+                # d(omega)_i = M[i, j] omega_j: the column of term (i, j) is C[:, i] omega_j
+                gyro = name == "gyro_misalignment"
+                u = np.asarray(p.omega_is_s if gyro else p.f_s, float)
+                rows, sign = (PHI, -1.0) if gyro else (DV, 1.0)
+                for k, (r, c) in enumerate(PAIRS):
+                    F[rows, s.start + k] = sign * C[:, r] * u[c]
+            elif name == "g_sensitivity":
+                f = np.asarray(p.f_s, float)
+                for r in range(3):
+                    for c in range(3):
+                        F[PHI, s.start + 3 * r + c] = -C[:, r] * f[c]
         if self.vertical == "fixed":
             F[5, :] = 0.0
             F[8, :] = 0.0
@@ -264,11 +294,13 @@ class ErrorStateModel:
         return P
 
     @classmethod
-    def from_scenario(cls, sc, markov=True, scale_factors=False):
+    def from_scenario(cls, sc, markov=True, scale_factors=False, states=()):
         """The model of a scenario's IMU: its Earth model and vertical channel, white noise,
         bias random walk and, with ``markov``, the Gauss-Markov processes of its bias
         instability (one per axis for ``bias_model: gauss_markov``, the three of
-        ``flicker``; ``rins.sensors.processes.gm_components``)."""
+        ``flicker``; ``rins.sensors.processes.gm_components``); ``states``: names of the
+        appended constant blocks (``gyro_scale_factor``, ``accel_scale_factor``,
+        ``gyro_misalignment``, ``accel_misalignment``, ``g_sensitivity``)."""
         from ..sensors.processes import gm_components
         procs = {}
         for name in ("gyro", "accel"):
@@ -290,7 +322,11 @@ class ErrorStateModel:
                    gyro_bias_rw=sc.imu.gyro.bias_random_walk,
                    accel_bias_rw=sc.imu.accel.bias_random_walk,
                    gyro_markov=procs["gyro"], accel_markov=procs["accel"],
-                   gyro_scale_factor=scale_factors, accel_scale_factor=scale_factors)
+                   gyro_scale_factor=scale_factors or "gyro_scale_factor" in states,
+                   accel_scale_factor=scale_factors or "accel_scale_factor" in states,
+                   gyro_misalignment="gyro_misalignment" in states,
+                   accel_misalignment="accel_misalignment" in states,
+                   g_sensitivity="g_sensitivity" in states)
 
 
 # ---- discrete form -------------------------------------------------------------------

@@ -394,13 +394,46 @@ def test_a_turning_table_makes_the_scale_factor_state_observable(tmp_path, capsy
     with h5py.File(out, "r") as f:
         np.testing.assert_array_equal(f["estimate/gyro_scale_factor"][()],
                                       with_sf.estimate["gyro_scale_factor"])
-    for words, phrase in (("misalignment", "not a state of the filter"),
+    for words, phrase in (("scale_factor_asymmetry", "not a state of the filter"),
                           ("scale", "expected names from scale_factor")):
         assert main(["filter", str(path), "-o", str(tmp_path / "x.h5"), "--states",
                      words]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and phrase in err, err
     assert not (tmp_path / "x.h5").exists()
+
+
+def test_a_dual_axis_table_makes_misalignment_and_g_sensitivity_observable(tmp_path):
+    # both triads' misalignments and the gyros' g-sensitivity on dual_axis_16: without
+    # their states the filter is inconsistent; with them the NEES is its dof's and every
+    # term the run made observable is within 3 sigma of the scenario's value. The inner
+    # axis is the IMU's x: f_x stays 0, so the accelerometer terms M[y, x], M[z, x]
+    # (d f_i = M[i, j] f_j) stay at their prior
+    from rins.filter.kalman import FilterOptions, _scenario_terms
+    from rins.theory.error_state import AXES
+    sc = load_scenario(SCENARIOS / "filter-static.yaml", [
+        "turntable.scheme=dual_axis_16", "duration=40 min",
+        "imu.gyro.misalignment=[20 arcsec, -30 arcsec, 40 arcsec, 20 arcsec, -20 arcsec, "
+        "30 arcsec]",
+        "imu.accel.misalignment=[20 arcsec, -30 arcsec, 40 arcsec, 20 arcsec, -20 arcsec, "
+        "30 arcsec]", "imu.gyro.g_sensitivity=0.05 deg/h/g"])
+    path = _dataset(sc, tmp_path / "mis.h5")
+    without = run_filter(path)
+    states = ("misalignment", "g_sensitivity")
+    r = run_filter(path, options=FilterOptions(states=states))
+    assert np.mean(without.nees[1:]) > 100 * without.dof
+    assert np.mean(r.nees[1:]) < 1.5 * r.dof
+    learned = r.learned()
+    names = {k for k, _ in learned}
+    assert {"gyro_misalignment", "accel_misalignment", "g_sensitivity"} <= names
+    for k, axis in learned:
+        if k in ("gyro_bias", "accel_bias"):
+            continue
+        i = AXES[r.sigma[k].shape[1]].index(axis)
+        truth = _scenario_terms(sc, k)[i]
+        assert abs(r.estimate[k][-1, i] - truth) < 3 * r.sigma[k][-1, i], (k, axis)
+    assert ("accel_misalignment", "yx") not in learned
+    assert ("accel_misalignment", "zx") not in learned
 
 
 def test_the_epoch_nis_of_sequential_scalar_updates_is_the_joint_nis():

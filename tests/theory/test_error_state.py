@@ -8,7 +8,7 @@ from scipy.linalg import expm
 from rins import earth as _earth
 from rins.config.scenario import load_scenario
 from rins.simulation import simulate
-from rins.theory.error_state import (BASE_NAMES, ErrorStateModel, Markov, NavPoint,
+from rins.theory.error_state import (BASE_NAMES, PAIRS, ErrorStateModel, Markov, NavPoint,
                                      discretize, propagate, reference_trajectory,
                                      state_from_errors)
 from rins.theory.linear import F_augmented, inputs_from_sensor_errors
@@ -118,7 +118,20 @@ CASES = {
     "ship, dual-axis table": (SCENARIOS / "ship-dual-axis.yaml", [
         "navigation.initial_errors.velocity=[0.01 m/s, -0.02 m/s, 0.005 m/s]",
         "navigation.initial_errors.position=[5 m, -3 m, 2 m]"]),
+    # the same voyage with both triads' misalignments and the gyros' g-sensitivity: the
+    # dual-axis table turns every axis and tilts every accelerometer
+    "ship, dual-axis table, misalignment and g-sensitivity": (
+        SCENARIOS / "ship-dual-axis.yaml", [
+            "imu.gyro.misalignment=[20 arcsec, -30 arcsec, 40 arcsec, 20 arcsec, -20 arcsec, "
+            "30 arcsec]",
+            "imu.accel.misalignment=[-25 arcsec, 15 arcsec, 30 arcsec, -20 arcsec, 35 arcsec, "
+            "10 arcsec]",
+            "imu.gyro.g_sensitivity=[[0.05 deg/h/g, 0.02 deg/h/g, 0 deg/h/g], "
+            "[0 deg/h/g, 0.03 deg/h/g, 0.01 deg/h/g], [0.02 deg/h/g, 0 deg/h/g, 0.04 deg/h/g]]"]),
 }
+#: the constant blocks each case's model carries (the scale factors unless named)
+CASE_STATES = {"ship, dual-axis table, misalignment and g-sensitivity": (
+    "gyro_misalignment", "accel_misalignment", "g_sensitivity")}
 SMALL = ["duration=10 min", "output.rate=10 Hz",
          "imu.gyro.bias=[0.01 deg/h, -0.02 deg/h, 0.015 deg/h]",
          "imu.accel.bias=[50 ug, -30 ug, 40 ug]",
@@ -134,10 +147,28 @@ def test_discrete_propagation_matches_the_nonlinear_simulation(case):
     path, extra = CASES[case]
     sc = load_scenario(path, SMALL + extra)
     res = simulate(sc)
-    model = ErrorStateModel.from_scenario(sc, markov=False, scale_factors=True)
     imu = sc.imu
-    const = np.concatenate([imu.gyro.bias, imu.accel.bias, imu.gyro.scale_factor,
-                            imu.accel.scale_factor])
+    states = CASE_STATES.get(case)
+    if states is None:
+        model = ErrorStateModel.from_scenario(sc, markov=False, scale_factors=True)
+        const = np.concatenate([imu.gyro.bias, imu.accel.bias, imu.gyro.scale_factor,
+                                imu.accel.scale_factor])
+    else:
+        # the truth's terms in the blocks' order, read from the scenario's matrices
+        model = ErrorStateModel.from_scenario(sc, markov=False, states=states)
+        const = np.concatenate([
+            imu.gyro.bias, imu.accel.bias,
+            [imu.gyro.misalignment[r, c] for r, c in PAIRS],
+            [imu.accel.misalignment[r, c] for r, c in PAIRS],
+            np.asarray(imu.gyro.g_sensitivity).ravel()])
+        # without the blocks the model misses the growth: the terms matter here
+        bare = ErrorStateModel.from_scenario(sc, markov=False)
+        x_bare, _ = propagate(bare, reference_trajectory(
+            sc, res.t[:-1] + float(res.t[1] - res.t[0]) / 2), float(res.t[1] - res.t[0]),
+            state_from_errors(res.error, const[:6], n=15)[0])
+        x_ref = state_from_errors(res.error, const[:6], n=15)
+        assert max(np.abs(x_bare[:, i] - x_ref[:, i]).max()
+                   / np.abs(x_ref[:, i] - x_ref[0, i]).max() for i in range(8)) > 0.5
     x_sim = state_from_errors(res.error, const, n=model.n)
     dt = float(res.t[1] - res.t[0])
     pts = reference_trajectory(sc, res.t[:-1] + dt / 2)
