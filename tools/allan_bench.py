@@ -2,6 +2,7 @@
 
     python -m tools.allan_bench presets [--seeds 3]      # every preset: reading / B, ARW
     python -m tools.allan_bench oadev [--hours 60]       # dataset vs allantools.oadev
+    python -m tools.allan_bench bound                    # what one record can resolve
 
 ``presets``: each preset's IMU at rest (``rins.sensors.allan.allan``) on the record the
 acceptance names (2 h for the MEMS and tactical FOG grades, 24 h for navigation and
@@ -11,6 +12,15 @@ white noise over the asked one, the minimum over
 tau of the asked terms' closed-form curve over 0.664 B (the dip, without the
 estimator's scatter) and the tau range over which the model's own Allan deviation is
 within -10 % of 0.664 B.
+
+``bound``: for each preset's channel on its record, without simulating: at every tau of
+the record's grid the asked terms' closed-form curve c (over 0.664 B), Greenhall's edf of
+the overlapping estimator there (for the noise type of the curve's slope) and the chance
+that one record's point at that tau reads within 10 % of B, P(0.9 <= c sqrt(chi2_edf /
+edf) <= 1.1); printed: the tau where that chance is largest, c and the edf there, the
+chance, and the product of a preset's six channels' best chances (the chance that one
+record reads every channel within 10 % even if the reading were taken at each channel's
+best tau, chosen knowing the model).
 
 ``oadev``: a rins dataset of the navigation preset at rest (``rins run --imu``, the
 stationary scenario, ``--hours`` long at 100 Hz) analysed by ``rins allan DATASET
@@ -77,6 +87,33 @@ def presets(seeds):
                   f"{' '.join(f'{x[1]:.4f}' for x in r):<22} {closed:>12.3f}  "
                   f"{lo:.3g}-{hi:.3g} s ({req['model']}, T = {req['T']:g} s, peak {peak:.2f})")
         print(f"  ({name}: {el:.1f} s for the last seed's record and fit)", flush=True)
+
+
+def bound():
+    import rins
+    from scipy.stats import chi2
+    from rins.sensors import allan
+    from rins.sensors.processes import ALLAN_FLOOR
+    print(f"{'preset':<14} {'axis':<8} {'h':>3} {'best tau [s]':>12} {'c there':>8} "
+          f"{'edf':>8} {'P(within 10 %)':>15}")
+    for name, hours in RECORD_H.items():
+        sc = rins.parse_scenario(f"name: {name}\nduration: {hours} h\nimu_rate: 100 Hz\n"
+                                 f"imu: {{preset: {name}}}\nseed: 1\n")
+        N = int(round(hours * 3600 * 100)) + 1
+        m = np.asarray(allan._grid(N), dtype=np.int64)
+        tau = m * 0.01
+        every = 1.0
+        for a, req in enumerate(allan.requested(sc)):
+            avar = allan.model_avar(tau, req)
+            c = np.sqrt(avar) / (ALLAN_FLOOR * req["bias"])
+            edf = allan.edf_greenhall(allan.noise_alpha(tau, avar), m, N)
+            p = chi2.cdf(edf * (1.1 / c) ** 2, edf) - chi2.cdf(edf * (0.9 / c) ** 2, edf)
+            i = int(np.argmax(p))
+            every *= p[i]
+            print(f"{name:<14} {allan.AXES[a]:<8} {hours:>3} {tau[i]:>12.4g} {c[i]:>8.3f} "
+                  f"{edf[i]:>8.1f} {p[i]:>15.3f}")
+        print(f"  {name}: every channel within 10 % on one record, at best {every:.3f}",
+              flush=True)
 
 
 def _child(code):
@@ -155,7 +192,7 @@ def oadev(hours, folder):
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("what", choices=("presets", "oadev"))
+    p.add_argument("what", choices=("presets", "oadev", "bound"))
     p.add_argument("--seeds", type=int, default=3)
     p.add_argument("--hours", type=float, default=60.0)
     p.add_argument("--folder", default=None, help="where the dataset goes (default: a "
@@ -163,6 +200,8 @@ def main():
     a = p.parse_args()
     if a.what == "presets":
         presets(a.seeds)
+    elif a.what == "bound":
+        bound()
     else:
         if a.folder:
             os.makedirs(a.folder, exist_ok=True)
