@@ -543,12 +543,26 @@ def section_sweep(runs=20, hours=48.0):
           "the two workers)")
 
 
+def section_filter():
+    """12. ``rins filter`` on the 30 min car (1 Hz GNSS, tactical MEMS on a 6 deg/s table):
+    wall time per output row in a fresh process (tools.filter_states; the 24 h car there)."""
+    import tempfile
+    from rins.config import load_scenario
+    from tools.filter_states import cost
+    load = os.getloadavg()[0]
+    with tempfile.TemporaryDirectory() as folder:
+        m = cost(load_scenario(ROOT / "scenarios/filter-car.yaml"), folder)
+    print(f"\n12. rins filter, 30 min car ({m['rows']} rows at 1 Hz, {m['updates']} scalar "
+          f"updates): {m['wall_s']:.1f} s, {1e3 * m['wall_s'] / m['rows']:.2f} ms a row, peak "
+          f"RSS {m['peak_rss_mib']:.0f} MiB (load average {load:.1f} before)")
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--hours", type=float, default=10.0, help="kernel section length [h]")
     p.add_argument("--skip", default="", help="comma list of sections to skip: "
                                               "kernel,e2e,peer,generation,run,dataset,"
-                                              "sensors,checks,sweep,batch,logged")
+                                              "sensors,checks,sweep,batch,logged,filter")
     a = p.parse_args(argv)
     skip = set(a.skip.split(","))
     lib = exe = None
@@ -581,6 +595,8 @@ def main(argv=None):
     if "logged" not in skip:
         from tools.bench_logged import section_logged
         section_logged()
+    if "filter" not in skip:
+        section_filter()
 
 
 if __name__ == "__main__":

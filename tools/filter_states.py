@@ -1,14 +1,14 @@
 """The filter's further error states and its cost (docs/filter.md).
 
 1. ``scale``: the z gyro's scale factor (100 ppm) on the four-position static run
-   (scenarios/filter-static.yaml on ``four_position`` with 5 min dwells, 30 min), estimated
-   with ``--states scale_factor`` over ``--seeds`` seeds: per seed the estimate, its
-   1-sigma and (estimate - truth) / sigma; the share within 3 sigma.
+   (scenarios/filter-static.yaml on ``four_position`` with 5 min dwells, ``--minutes``
+   long), estimated with ``--states scale_factor`` over ``--seeds`` seeds: per seed the
+   estimate, its 1-sigma and (estimate - truth) / sigma; the share within 3 sigma.
 2. ``speed``: the filter's wall time per stop on the 30 min car (scenarios/filter-car.yaml,
    1 Hz GNSS) and on a 24 h car (its drive repeated, 1 Hz GNSS), each in a fresh process
    with its peak RSS (``ru_maxrss``); the 24 h dataset is written first (not timed).
 
-    python -m tools.filter_states [--seeds 10] [--skip scale,speed] [--hours 24]
+    python -m tools.filter_states [--seeds 10] [--minutes 30] [--skip scale,speed] [--hours 24]
 """
 import argparse
 import json
@@ -35,10 +35,10 @@ def _dataset(sc, path):
     return path
 
 
-def scale(seeds, folder):
+def scale(seeds, folder, minutes=30):
     from rins.config import load_scenario
     from rins.filter.kalman import FilterOptions, run_filter
-    print("1. z gyro scale factor 100 ppm, four_position (5 min dwells), 30 min, "
+    print(f"1. z gyro scale factor 100 ppm, four_position (5 min dwells), {minutes} min, "
           "--states scale_factor")
     print("| seed | estimate [ppm] | 1-sigma [ppm] | (estimate - truth) / sigma | NEES |")
     print("| --- | --- | --- | --- | --- |")
@@ -46,7 +46,8 @@ def scale(seeds, folder):
     for seed in range(1, seeds + 1):
         sc = load_scenario(ROOT / "scenarios" / "filter-static.yaml", [
             "turntable.scheme=four_position", "turntable.dwell=5 min",
-            "imu.gyro.scale_factor=[0 ppm, 0 ppm, 100 ppm]", f"seed={seed}"])
+            "imu.gyro.scale_factor=[0 ppm, 0 ppm, 100 ppm]", f"seed={seed}",
+            f"duration={minutes} min"])
         path = _dataset(sc, Path(folder) / f"sf-{seed}.h5")
         r = run_filter(path, options=FilterOptions(states=("scale_factor",)))
         est, sig = r.estimate["gyro_scale_factor"][-1, 2], r.sigma["gyro_scale_factor"][-1, 2]
@@ -98,20 +99,29 @@ def speed(hours, folder):
           "peak RSS [MiB] | mean NEES |")
     print("| --- | --- | --- | --- | --- | --- | --- |")
     for name, sc in cases.items():
-        path = _dataset(sc, Path(folder) / "car.h5")
-        out = subprocess.run([sys.executable, "-m", "tools.filter_states", "--measure",
-                              str(path)], cwd=ROOT, capture_output=True, text=True, check=True)
-        m = json.loads(out.stdout.strip().splitlines()[-1])
+        m = cost(sc, folder)
         print(f"| {name} | {m['rows']} | {m['updates']} | {m['wall_s']:.1f} | "
               f"{1e3 * m['wall_s'] / m['rows']:.2f} | {m['peak_rss_mib']:.0f} | "
               f"{m['mean_nees']:.2f} |", flush=True)
+
+
+def cost(sc, folder):
+    """The filter on ``sc``'s dataset (written first, not timed) in a fresh process:
+    {wall_s, rows, updates, mean_nees, peak_rss_mib}."""
+    path = _dataset(sc, Path(folder) / "car.h5")
+    try:
+        out = subprocess.run([sys.executable, "-m", "tools.filter_states", "--measure",
+                              str(path)], cwd=ROOT, capture_output=True, text=True, check=True)
+    finally:
         path.unlink()
+    return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seeds", type=int, default=10)
     p.add_argument("--hours", type=int, default=24)
+    p.add_argument("--minutes", type=int, default=30, help="length of the scale-factor runs")
     p.add_argument("--skip", default="")
     p.add_argument("--measure", default=None, help=argparse.SUPPRESS)
     a = p.parse_args(argv)
@@ -120,7 +130,7 @@ def main(argv=None):
     skip = set(a.skip.split(","))
     with tempfile.TemporaryDirectory() as folder:
         if "scale" not in skip:
-            scale(a.seeds, folder)
+            scale(a.seeds, folder, a.minutes)
         if "speed" not in skip:
             speed(a.hours, folder)
 
