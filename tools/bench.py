@@ -544,7 +544,7 @@ def section_sweep(runs=20, hours=48.0):
 
 
 def section_filter():
-    """12. ``rins filter`` on the 30 min car (1 Hz GNSS, tactical MEMS on a 6 deg/s table):
+    """13. ``rins filter`` on the 30 min car (1 Hz GNSS, tactical MEMS on a 6 deg/s table):
     wall time per output row in a fresh process (tools.filter_states; the 24 h car there)."""
     import tempfile
     from rins.config import load_scenario
@@ -552,7 +552,7 @@ def section_filter():
     load = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as folder:
         m = cost(load_scenario(ROOT / "scenarios/filter-car.yaml"), folder)
-    print(f"\n12. rins filter, 30 min car ({m['rows']} rows at 1 Hz, {m['updates']} scalar "
+    print(f"\n13. rins filter, 30 min car ({m['rows']} rows at 1 Hz, {m['updates']} scalar "
           f"updates): {m['wall_s']:.1f} s, {1e3 * m['wall_s'] / m['rows']:.2f} ms a row, peak "
           f"RSS {m['peak_rss_mib']:.0f} MiB (load average {load:.1f} before)")
 
