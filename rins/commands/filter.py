@@ -1,5 +1,5 @@
 """``rins filter DATASET.h5 [-o ESTIMATE.h5] [--aiding gnss,zupt,...] [--states NAMES]
-[--force] [-q]``: the
+[--align [static|gnss|auto]] [--align-time TIME] [--align-speed SPEED] [--force] [-q]``: the
 closed-loop Kalman filter of a dataset's IMU and aiding streams (``rins.filter.run_filter``,
 docs/filter.md).
 
@@ -22,11 +22,21 @@ def add_arguments(p):
     p.add_argument("--states", default="", metavar="NAMES",
                    help="further error states, comma-separated: scale_factor (both), "
                         "gyro_scale_factor, accel_scale_factor (default: none)")
+    p.add_argument("--align", nargs="?", const="auto", default="none", metavar="MODE",
+                   help="start from the measurements, not the truth: static (coarse "
+                        "levelling and gyrocompassing at a standstill, then the filter), "
+                        "gnss (heading from the GNSS course at a moving start), auto "
+                        "(the default of a bare --align: static at a standstill, else gnss)")
+    p.add_argument("--align-time", default="60 s", metavar="TIME",
+                   help="the static coarse alignment's averaging time (default 60 s)")
+    p.add_argument("--align-speed", default="2 m/s", metavar="SPEED",
+                   help="the least GNSS horizontal speed for the course (default 2 m/s)")
 
 
 def main(args):
     import numpy as np
     from ..dataset import DatasetFormatError
+    from ..filter.alignment import AlignmentError
     from ..filter.kalman import run_filter
     from ..filter.output import write_estimate
     from ..report import check_finite
@@ -45,22 +55,31 @@ def main(args):
         states = parse_states(w.strip() for w in args.states.split(",") if w.strip())
     except ValueError as e:
         return base.fail(str(e))
+    from ..filter.alignment import MODES
+    if args.align not in MODES:
+        return base.fail(f"--align: got '{args.align}', expected one of {', '.join(MODES)}")
+    from ..config.units import parse_quantity
+    align_time = parse_quantity(args.align_time, "time", "--align-time")
+    align_speed = parse_quantity(args.align_speed, "velocity", "--align-speed")
+    options = FilterOptions(states=states, alignment=args.align, alignment_time=align_time,
+                            alignment_speed=align_speed)
     est = _estimate(src)
     if est is not None:
         base.check_budget(est, out, args, "filter a shorter dataset")
     guard = args.guard
     try:
-        result = run_filter(src, aiding, FilterOptions(states=states),
-                            progress=not args.quiet, protect=guard.protected)
-    except (DatasetFormatError, OSError) as e:
-        msg = str(e) if isinstance(e, DatasetFormatError) else \
-            f"dataset '{src}': cannot read it ({e.strerror or e})"
+        result = run_filter(src, aiding, options, progress=not args.quiet,
+                            protect=guard.protected)
+    except (DatasetFormatError, AlignmentError, OSError) as e:
+        msg = f"dataset '{src}': cannot read it ({e.strerror or e})" \
+            if isinstance(e, OSError) else str(e)
         return base.fail(msg)
     base.make_folders(missing)
     try:
+        nees = {} if result.nees is None else {"nees": result.nees}
         check_finite(result.t, {"nav": result.nav, "error": result.error,
                                 "sigma": result.sigma, "estimate": result.estimate,
-                                "nees": {"nees": result.nees}}, "the filter")
+                                "nees": nees}, "the filter")
         with guard.protected():
             write_estimate(out, result, force=args.force, before_commit=guard.raise_if_received,
                            dataset=src)
@@ -71,10 +90,17 @@ def main(args):
         s = result.sigma
         print(f"filtered {src} with {', '.join(result.aiding)} "
               f"({sum(result.updates.values())} scalar updates)")
-        print(f"  final horizontal error {e['horizontal'][-1]:.4g} m, heading (phi_U) "
-              f"{np.degrees(e['phi'][-1, 2]) * 60:.4g} arcmin (1-sigma "
-              f"{np.degrees(s['phi'][-1, 2]) * 60:.4g} arcmin)")
-        print(f"  mean NEES {np.mean(result.nees[1:]):.3g} ({result.dof} states)")
+        if result.alignment:
+            print(_alignment_line(result.alignment))
+        if e:
+            print(f"  final horizontal error {e['horizontal'][-1]:.4g} m, heading (phi_U) "
+                  f"{np.degrees(e['phi'][-1, 2]) * 60:.4g} arcmin (1-sigma "
+                  f"{np.degrees(s['phi'][-1, 2]) * 60:.4g} arcmin)")
+            print(f"  mean NEES {np.mean(result.nees[1:]):.3g} ({result.dof} states)")
+        else:
+            print(f"  no /truth: final heading 1-sigma {np.degrees(s['phi'][-1, 2]) * 60:.4g} "
+                  f"arcmin, horizontal 1-sigma "
+                  f"{np.hypot(s['north'][-1], s['east'][-1]):.4g} m")
         learned = result.learned()
         print("  sigma below half its prior: " + (", ".join(f"{k} {a}" for k, a in learned)
                                                   or "no sensor error state"))
@@ -86,6 +112,25 @@ def main(args):
                       f"{rec['nis'].shape[0]} epochs")
         print(f"wrote {out}")
     return base.EXIT_OK
+
+
+def _alignment_line(rep):
+    """The summary's lines of an aligned start (``FilterResult.alignment``), in arcsec
+    (level) and arcmin (heading)."""
+    import numpy as np
+    sec, mins = np.degrees(1.0) * 3600, np.degrees(1.0) * 60
+    hd, p, r = np.degrees(rep["euler"])
+    out = (f"  {rep['mode']} alignment over {rep['window']:g} s, the filter from "
+           f"t = {rep['t']:g} s: heading {hd:.4f} deg, pitch {p:.4f} deg, roll {r:.4f} deg\n"
+           f"    1-sigma (prior) level {rep['sigma'][0] * sec:.3g}, {rep['sigma'][1] * sec:.3g}"
+           f" arcsec, heading {rep['sigma'][2] * mins:.3g} arcmin; closed-form bound "
+           f"{rep['bound'][0] * sec:.3g}, {rep['bound'][1] * sec:.3g} arcsec, "
+           f"{rep['bound'][2] * mins:.3g} arcmin")
+    if "error" in rep:
+        e = rep["error"]
+        out += (f"\n    coarse error against the truth: level {e[0] * sec:.3g}, "
+                f"{e[1] * sec:.3g} arcsec, heading {e[2] * mins:.3g} arcmin")
+    return out
 
 
 # scalar rows of one epoch of each aiding sensor

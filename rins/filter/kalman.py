@@ -50,6 +50,7 @@ from ..rotations import (dcm_from_euler, dcm_from_quat, euler_from_quat, quat_co
                          quat_from_dcm, quat_from_rotvec_np, quat_multiply, rotvec_from_quat)
 from ..theory.error_state import BA, BG, ErrorStateModel, discretize
 from ..truth.turntable import from_config
+from . import alignment
 from . import measurements as meas
 
 SENSORS = ("gnss", "baro", "odometer", "zupt", "position")
@@ -64,7 +65,12 @@ class FilterOptions:
     turn_on_bias^2) of the IMU block; the baro bias [m] and odometer scale factor [-] vs
     the stream's attributes. max_step [s]: the longest covariance step. states: further
     error states switched on (``STATES``: the gyro and accelerometer scale factors), their
-    1-sigma prior the larger of ``scale_factor`` [-] and the scenario's |scale factor|."""
+    1-sigma prior the larger of ``scale_factor`` [-] and the scenario's |scale factor|.
+    alignment: how the filter starts (``rins.filter.alignment.MODES``): 'none' from the
+    truth at t = 0 plus ``navigation.initial_errors``; 'static' from the analytic coarse
+    alignment of the first ``alignment_time`` [s] of a standstill; 'gnss' from the GNSS
+    course at the first two epochs faster than ``alignment_speed`` [m/s]; 'auto' static
+    at a standstill (GNSS instead when the gyrocompass bound passes 2 deg), else gnss."""
     attitude: tuple = (20 * ARCSEC_RAD, 20 * ARCSEC_RAD, 0.5 * DEG_RAD)
     velocity: float = 0.01
     position: float = 0.1
@@ -76,6 +82,9 @@ class FilterOptions:
     markov: bool = True
     states: tuple = ()
     scale_factor: float = 1e-5
+    alignment: str = "none"
+    alignment_time: float = 60.0
+    alignment_speed: float = 2.0
 
 
 #: the further error states ``FilterOptions.states`` (``rins filter --states``) switches
@@ -118,7 +127,9 @@ class FilterResult:
     position E, N, U then velocity E, N, U; units of the row, m or m/s) and {epoch_t [s],
     nis, dof} of every epoch (the normalised innovation squared of the epoch's rows, which
     the sequential scalar updates give as the sum of nu^2 / S); aiding_streams: every
-    stream of the input file ({sensor: block}), copied into ESTIMATE.h5."""
+    stream of the input file ({sensor: block}), copied into ESTIMATE.h5. A file without
+    /truth gives truth and error {} and nees None. alignment: ``_alignment_report`` of an
+    aligned start ({} for a start from the truth)."""
     scenario: object
     t: np.ndarray
     truth: dict
@@ -134,6 +145,7 @@ class FilterResult:
     innovation: dict = field(default_factory=dict)
     aiding_streams: dict = field(default_factory=dict)
     prior: dict = field(default_factory=dict)
+    alignment: dict = field(default_factory=dict)
 
     def learned(self):
         """[(state, axis)] of the sensor error states whose 1-sigma fell below half their
@@ -143,7 +155,7 @@ class FilterResult:
 
 
 def _read_dataset(path, aiding):
-    """The scenario, the /truth group, the aiding streams asked for (all in the file when
+    """The scenario, the /truth group (None when the file has none), the aiding streams asked for (all in the file when
     ``aiding`` is None) and the open /imu group's file (a ``rins.io.hdf5.HDF5File``:
     links, storage and declared sizes checked before anything is read), every dataset
     checked against the stored scenario (float64, its rows and widths);
@@ -187,10 +199,12 @@ def _read_dataset(path, aiding):
                 h.attr(g, k, "float")
             streams[s] = (block, attrs)
         n_out = sc.n_out
-        truth = {"t": h.read("/truth/t", "f8", (n_out,))}
-        for k in STATE_NAMES:
-            truth[k] = h.read(f"/truth/{k}", "f8", (n_out,) + ((_WIDTH[k],) if k in _WIDTH
-                                                                else ()))
+        truth = None                    # a record: no truth, the filter aligns itself
+        if h.has("/truth"):
+            truth = {"t": h.read("/truth/t", "f8", (n_out,))}
+            for k in STATE_NAMES:
+                truth[k] = h.read(f"/truth/{k}", "f8", (n_out,) + ((_WIDTH[k],) if k in
+                                                                    _WIDTH else ()))
     except BaseException:
         h.close()
         raise
@@ -217,11 +231,20 @@ def _model(sc, aiding, opts):
     return model, model.n + len(extra), extra
 
 
-def _prior(sc, model, n, extra, streams, opts, fix_p):
-    ie = sc.navigation.initial_errors
-    att = np.maximum(np.asarray(opts.attitude, float), np.abs(ie.attitude))
-    vel = np.maximum(opts.velocity, np.abs(ie.velocity))
-    pos = np.maximum(opts.position, np.abs(ie.position))
+def _prior(sc, model, n, extra, streams, opts, fix_p, coarse=None):
+    """The filter's initial covariance (n, n); with ``coarse`` (an aligned start) the
+    velocity and position sigmas are the alignment's (at least the floors of ``opts``),
+    never the truth-start's ``navigation.initial_errors``; its attitude block is then
+    replaced by ``alignment.correlated_prior``."""
+    if coarse is None:
+        ie = sc.navigation.initial_errors
+        att = np.maximum(np.asarray(opts.attitude, float), np.abs(ie.attitude))
+        vel = np.maximum(opts.velocity, np.abs(ie.velocity))
+        pos = np.maximum(opts.position, np.abs(ie.position))
+    else:
+        att = np.asarray(opts.attitude, float)
+        vel = np.maximum(opts.velocity, coarse.velocity_sigma)
+        pos = np.maximum(opts.position, coarse.position_sigma)
     g, a = sc.imu.gyro, sc.imu.accel
     bg = np.maximum(opts.gyro_bias, np.hypot(g.bias, g.turn_on_bias))
     ba = np.maximum(opts.accel_bias, np.hypot(a.bias, a.turn_on_bias))
@@ -239,6 +262,159 @@ def _prior(sc, model, n, extra, streams, opts, fix_p):
         floor = opts.baro_bias if sensor == "baro" else opts.odometer_scale_factor
         P[i, i] = max(floor, abs(float(streams[sensor][1][prior]))) ** 2
     return P
+
+
+def _aligned_start(sc, imu, streams, opts, earth, ref, turntable, nsub, free):
+    """The coarse alignment the options ask for (``alignment``): (``Coarse``, the sample
+    k0 the filter starts after, the kernels' state at k0). AlignmentError (one line) when
+    the record cannot give it."""
+    dt, mode = sc.dt, opts.alignment
+    where = f"--align {mode}"
+    K = int(np.ceil(round(opts.alignment_time / dt) / nsub)) * nsub
+    if K < 2 or K > sc.n_steps:
+        raise alignment.AlignmentError(
+            f"--align-time: got {opts.alignment_time:g} s, expected at least two samples "
+            f"and at most the run's {sc.duration:g} s")
+    g, a = sc.imu.gyro, sc.imu.accel
+    bg = np.maximum(opts.gyro_bias, np.hypot(g.bias, g.turn_on_bias))
+    ba = np.maximum(opts.accel_bias, np.hypot(a.bias, a.turn_on_bias))
+    coarse = None
+    if mode in ("static", "auto"):
+        th, dv = imu.rows(1, K + 1)
+        pos, pos_sigma, lever = _start_position(streams, K * dt, sc, opts)
+        coarse = alignment.static_coarse(th, dv, np.arange(1, K + 1) * dt, dt, turntable,
+                                         earth, pos, g.noise, a.noise)
+        f_dev, w_dev = coarse.still
+        if f_dev > alignment.FORCE_STILL or w_dev > alignment.RATE_STILL:
+            if mode == "static" or "gnss" not in streams:
+                raise alignment.AlignmentError(
+                    f"{where}: the record does not stand still in its first "
+                    f"{K * dt:g} s (a 1 s mean specific force {f_dev:.3g} m/s^2 and rate "
+                    f"{np.degrees(w_dev):.3g} deg/s from the window's mean, expected below "
+                    f"{alignment.FORCE_STILL:g} m/s^2 and "
+                    f"{np.degrees(alignment.RATE_STILL):g} deg/s)" +
+                    ("; a moving start needs GNSS (--align gnss)" if "gnss" not in streams
+                     else "; use --align gnss for its moving start"))
+            coarse = None
+        else:
+            coarse.closed_form = _closed_form(coarse, bg, ba, g.noise, a.noise, earth)
+            if (mode == "auto" and "gnss" in streams
+                    and coarse.closed_form[2] > alignment.AUTO_HEADING_LIMIT):
+                coarse = None           # gyrocompassing too coarse for this IMU: the course
+            else:
+                if lever is not None:   # a GNSS antenna's fix: the navigation point below it
+                    coarse.position = _offset(earth, pos, -coarse.C_b_n @ lever)
+                coarse.position_sigma = pos_sigma
+                coarse.velocity_sigma = opts.velocity
+                k0 = K
+    if coarse is None:
+        if "gnss" not in streams:
+            raise alignment.AlignmentError(f"{where}: no GNSS stream fused to align a moving "
+                                           "start from (--aiding with gnss)")
+        coarse, k0 = _gnss_start(sc, imu, streams["gnss"], opts, earth, turntable, nsub, ba)
+    lat, lon, h = coarse.position
+    v = coarse.v_n.copy()
+    if not free:
+        v[2] = 0.0
+        coarse.v_n = v
+    q_b_n = quat_from_dcm(coarse.C_b_n)
+    state = np.zeros(STATE_SIZE)
+    state[0:4] = quat_multiply(q_b_n, turntable.q_s_b(np.array([k0 * dt]))[0])
+    state[4:7] = v
+    state[7], state[8], state[9] = lat - ref[0], lon - ref[1], h
+    return coarse, k0, state
+
+
+def _start_position(streams, t_a, sc, opts):
+    """(lat, lon, h) [rad, rad, m] of a standstill start, its 1-sigma E, N, U [m] and the
+    GNSS lever arm (body, m) when it comes from GNSS fixes (None otherwise): the mean of
+    the known-position fixes up to t_a [s] (else the first), else of the GNSS fixes, else
+    the scenario's site (the start the record declares)."""
+    for s in ("position", "gnss"):
+        if s in streams:
+            block, cfg = streams[s]
+            m = max(1, int(np.searchsorted(block["t"], t_a, side="right")))
+            noise = cfg["noise"] if s == "position" else cfg["position_noise"]
+            sig = np.broadcast_to(np.asarray(noise, float), 3) / np.sqrt(m)
+            pos = tuple(float(np.mean(block[k][:m])) for k in ("lat", "lon", "h"))
+            lever = np.asarray(cfg["lever_arm"], float) if s == "gnss" else None
+            return pos, sig, lever
+    site = sc.site
+    return ((site.latitude, site.longitude, site.height), np.full(3, opts.position), None)
+
+
+def _offset(earth, pos, d_n):
+    """The point d_n (3,) [m ENU] away from pos (lat, lon, h)."""
+    north_m, east_m = _earth.metres_per_radian(earth, pos[0], pos[2])
+    return (pos[0] + d_n[1] / north_m, pos[1] + d_n[0] / east_m, pos[2] + d_n[2])
+
+
+def _gnss_start(sc, imu, stream, opts, earth, turntable, nsub, ba):
+    """The moving start: the first two GNSS epochs, one interval apart, both with a
+    horizontal speed of at least ``opts.alignment_speed``; (``Coarse``, k0)."""
+    dt = sc.dt
+    block, cfg = stream
+    t, v = block["t"], block["v_n"]
+    speed = np.hypot(v[:, 0], v[:, 1])
+    step = np.median(np.diff(t)) if t.shape[0] > 1 else np.inf
+    ok = np.flatnonzero((speed[:-1] >= opts.alignment_speed)
+                        & (speed[1:] >= opts.alignment_speed)
+                        & (np.diff(t) <= 1.5 * step))
+    if ok.shape[0] == 0:
+        raise alignment.AlignmentError(
+            f"--align gnss: the GNSS horizontal speed never stays at {opts.alignment_speed:g} "
+            f"m/s or more over two epochs (its largest {speed.max():.3g} m/s); the course "
+            "gives no heading: lower --align-speed or use --align static at a standstill")
+    i = int(ok[0])
+    ka, kb = (int(np.ceil(round(t[j] / dt) / nsub)) * nsub for j in (i, i + 1))
+    th, dv = imu.rows(ka + 1, kb + 1)
+    fixes = [{"t": kk * dt, "lat": block["lat"][j], "lon": block["lon"][j],
+              "h": block["h"][j], "v_n": v[j],
+              "velocity_noise": np.asarray(cfg["velocity_noise"], float)}
+             for kk, j in ((ka, i), (kb, i + 1))]
+    coarse = alignment.gnss_coarse(th, dv, np.arange(ka + 1, kb + 1) * dt, dt, turntable,
+                                   earth, fixes[0], fixes[1], sc.imu.accel.noise, ba)
+    lever = np.asarray(cfg["lever_arm"], float)
+    coarse.position = _offset(earth, coarse.position, -coarse.C_b_n @ lever)
+    coarse.position_sigma = np.asarray(cfg["position_noise"], float)
+    lat = coarse.position[0]
+    g = _earth.gravity(earth, np.sin(lat), coarse.position[2])
+    sv = coarse.velocity_sigma
+    level = np.hypot(ba / g, np.sqrt(2) * sv / (coarse.window * g))
+    coarse.closed_form = np.array([level[1], level[0],
+                                   np.hypot(sv / speed[i + 1], alignment.SIDESLIP)])
+    return coarse, kb
+
+
+def _closed_form(coarse, bg, ba, arw, vrw, earth):
+    """``alignment.closed_form_sigma`` of a static coarse alignment: the IMU-frame bias
+    sigmas bg, ba (3,) taken to the level frame through C_b^n M (the table's mean
+    attitude over the window), the white noise taken as isotropic."""
+    C = coarse.C_b_n @ coarse.M
+    sg = np.sqrt(np.diag(C @ np.diag(bg ** 2) @ C.T))
+    sa = np.sqrt(np.diag(C @ np.diag(ba ** 2) @ C.T))
+    lat, _, h = coarse.position
+    g = _earth.gravity(earth, np.sin(lat), h)
+    return alignment.closed_form_sigma(sg[0], sa[0], sa[1],
+                                       np.sqrt(np.mean(np.asarray(arw, float) ** 2)),
+                                       np.sqrt(np.mean(np.asarray(vrw, float) ** 2)),
+                                       coarse.window, lat, g)
+
+
+def _alignment_report(coarse, result, sc, opts, j0):
+    """What the alignment did, for the summary and ESTIMATE.h5's attributes: mode, start
+    t [s], window [s], the coarse body attitude (heading, pitch, roll) [rad], the prior's
+    1-sigma of phi E, N, U [rad] (``sigma``), the closed-form bound (``bound``), the
+    standstill test's deviations, and with a truth the coarse attitude's error phi [rad]
+    (the error at the start row)."""
+    from ..rotations import euler_from_dcm
+    rep = {"mode": coarse.mode, "t": coarse.t, "window": coarse.window,
+           "euler": np.array(euler_from_dcm(coarse.C_b_n), float),
+           "sigma": coarse.sigma, "bound": coarse.closed_form,
+           "still": np.array(coarse.still, float)}
+    if result.error:
+        rep["error"] = result.error["phi"][j0].copy()
+    return rep
 
 
 class _ImuReader:
@@ -273,7 +449,10 @@ def run_filter(path, aiding=None, options=None, progress=False, protect=None):
     """Filter the rins dataset at ``path`` (format 2 with /imu and /aiding); aiding: the
     stream names to fuse (default: all in the file). Returns a ``FilterResult`` at the
     dataset's output rate. Raises DatasetFormatError (one line) for a file it cannot read,
-    ValueError (one line) for ``options.states`` it does not have (``parse_states``).
+    ValueError (one line) for ``options.states`` it does not have (``parse_states``) or an
+    alignment the record cannot give (``alignment.AlignmentError``: no standstill and no
+    GNSS, a window longer than the run). A file without /truth needs
+    ``options.alignment`` (DatasetFormatError otherwise); its result has no error, NEES.
     protect: a context-manager factory wrapped around every HDF5 call (``rins filter``
     passes its signal guard's ``protected``, so that a signal ends the run between reads).
     """
@@ -282,11 +461,19 @@ def run_filter(path, aiding=None, options=None, progress=False, protect=None):
     from threadpoolctl import threadpool_limits
     opts = options or FilterOptions()
     opts = replace(opts, states=parse_states(opts.states))
+    if opts.alignment not in alignment.MODES:
+        raise ValueError(f"--align: got '{opts.alignment}', expected one of "
+                         f"{', '.join(alignment.MODES)}")
     protect = protect or nullcontext
     with protect():
         f, sc, truth_d, aiding, every = _read_dataset(path, aiding)
     streams = {s: every[s] for s in aiding}
     try:
+        if truth_d is None and opts.alignment == "none":
+            raise DatasetFormatError(
+                f"'{path}': no /truth group to start the filter from; add --align (static: "
+                "a standstill start with ZUPT and known position; gnss: a moving start with "
+                "GNSS; auto: either) to align it from its own measurements")
         check_streams(streams, sc.dt, sc.duration, path)
     except BaseException:
         f.close()
@@ -317,16 +504,24 @@ def _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter, protect)
     vertical = VERTICAL_MODES["free" if free else "fixed"]
     turntable = from_config(sc.turntable.config())
 
-    # truth at t = 0 in the kernels' terms, then the run's own initial state
-    q_b_n_true = quat_from_dcm(dcm_from_euler(*truth_d["euler"].T))
-    tr0 = {"q_s_n": truth_d["q_s_n"][:1], "v_n": truth_d["v_n"][:1],
-           "dlat": truth_d["lat"][:1] - ref[0], "dlon": truth_d["lon"][:1] - ref[1],
-           "h": truth_d["h"][:1]}
-    state = initial_state(earth, tr0, nav_cfg.initial_errors, ref)
     imu = _ImuReader(f, protect)
     if imu.n != n_steps + 1:
         raise DatasetFormatError(f"/imu has {imu.n} samples, the scenario {n_steps + 1}")
-    th0, dv0 = imu.rows(0, 1)
+    q_b_n_true = None
+    coarse, k0 = None, 0
+    if truth_d is not None:
+        q_b_n_true = quat_from_dcm(dcm_from_euler(*truth_d["euler"].T))
+    if opts.alignment == "none":
+        # truth at t = 0 in the kernels' terms, then the run's own initial state
+        tr0 = {"q_s_n": truth_d["q_s_n"][:1], "v_n": truth_d["v_n"][:1],
+               "dlat": truth_d["lat"][:1] - ref[0], "dlon": truth_d["lon"][:1] - ref[1],
+               "h": truth_d["h"][:1]}
+        state = initial_state(earth, tr0, nav_cfg.initial_errors, ref)
+    else:
+        # from the measurements alone: the filter starts at the end of the alignment
+        coarse, k0, state = _aligned_start(sc, imu, streams, opts, earth, ref, turntable,
+                                           nsub, free)
+    th0, dv0 = imu.rows(k0, k0 + 1)
     prev = np.concatenate([th0[0], dv0[0]])
     hist = new_hist(state, th0[0], dv0[0])
 
@@ -338,7 +533,17 @@ def _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter, protect)
     fix_p = _point(state, ref, earth, np.zeros(3), np.eye(3))
     kf = KalmanFilter(dim_x=n, dim_z=1)
     kf.x = np.zeros((n, 1))
-    kf.P = _prior(sc, model, n, extra, streams, opts, fix_p)
+    S_g, S_a = _selector(n, BG, gyro_blocks), _selector(n, BA, accel_blocks)
+    if coarse is None:
+        kf.P = _prior(sc, model, n, extra, streams, opts, fix_p)
+    else:
+        # the coarse attitude's error is a linear function of the sensor errors (and the
+        # noise): the prior holds that correlation, phi = K x + w
+        P = _prior(sc, model, n, extra, streams, opts, fix_p, coarse)
+        kf.P = alignment.correlated_prior(P, alignment.phi_map(coarse, S_g, S_a), coarse.W)
+        if not free:
+            kf.P[5, :] = kf.P[:, 5] = kf.P[8, :] = kf.P[:, 8] = 0.0
+        coarse.sigma = np.sqrt(np.diag(kf.P)[0:3])
     Qc = np.zeros((n, n))
     eye = np.eye(n)
     Q = model.Q()
@@ -363,31 +568,33 @@ def _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter, protect)
     stops = np.unique(np.concatenate([np.arange(0, n_steps + 1, every),
                                       np.arange(0, n_steps + 1, step),
                                       *epoch_k.values(), [n_steps]]))
-    stops = stops[(stops > 0) & (stops <= n_steps)]
-    cursor = {s: 0 for s in aiding}
+    stops = stops[(stops > k0) & (stops <= n_steps)]
+    # epochs up to the start belong to the alignment
+    cursor = {s: int(np.searchsorted(epoch_k[s], k0, side="right")) for s in aiding}
     n_out = sc.n_out
     rows = np.empty((n_out, STATE_SIZE))
     sig = np.empty((n_out, n))
     est_g, est_a = np.zeros((n_out, 3)), np.zeros((n_out, 3))
     est_sensor = {name: np.zeros(n_out) for name in extra}
-    S_g, S_a = _selector(n, BG, gyro_blocks), _selector(n, BA, accel_blocks)
     var_g, var_a = np.empty((n_out, 3)), np.empty((n_out, 3))
     # the navigation states' covariance at each output row, for the NEES (648 bytes a row)
     P_nav = np.empty((n_out, 9, 9))
-    P_nav[0] = kf.P[:9, :9]
-    rows[0] = state
-    sig[0] = np.sqrt(np.diag(kf.P))
-    var_g[0], var_a[0] = np.diag(S_g @ kf.P @ S_g.T), np.diag(S_a @ kf.P @ S_a.T)
+    # the rows up to the start (the alignment's window) hold the start and its prior
+    j0 = slice(0, k0 // every + 1)
+    P_nav[j0] = kf.P[:9, :9]
+    rows[j0] = state
+    sig[j0] = np.sqrt(np.diag(kf.P))
+    var_g[j0], var_a[j0] = np.diag(S_g @ kf.P @ S_g.T), np.diag(S_a @ kf.P @ S_a.T)
     for name, sl in sf_blocks.items():
-        var_sf[name][0] = np.diag(kf.P)[sl]
+        var_sf[name][j0] = np.diag(kf.P)[sl]
     updates = {s: 0 for s in aiding}
     # per stream: the scalar updates (t, nu, S, row of the epoch), the epochs' NIS
     innov = {s: ([], [], [], [], [], [], []) for s in aiding}
     out_buf = np.empty((1, STATE_SIZE))
     big_every = nsub * (1 << 40)          # the kernels write no rows: the state is read
-    k_prev = 0
+    k_prev = k0
     from tqdm import tqdm
-    bar = tqdm(total=n_steps, unit="sample", unit_scale=True, disable=not progress,
+    bar = tqdm(total=n_steps - k0, unit="sample", unit_scale=True, disable=not progress,
                desc="filter", leave=False)
     for k in stops:
         # 1. mechanize samples k_prev + 1 .. k with the bias estimates removed
@@ -491,7 +698,9 @@ def _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter, protect)
         k_prev = k
     bar.close()
     result = _result(sc, truth_d, q_b_n_true, rows, sig, P_nav, est_g, est_a, var_g, var_a,
-                     earth, ref, aiding, updates, model, extra, est_sensor, free)
+                     earth, ref, aiding, updates, model, extra, est_sensor, free, turntable)
+    if coarse is not None:
+        result.alignment = _alignment_report(coarse, result, sc, opts, k0 // every)
     for name in sf_blocks:
         result.estimate[name] = est_sf[name]
         result.sigma[name] = np.sqrt(np.maximum(var_sf[name], 0.0))
@@ -572,41 +781,54 @@ def _feedback(state, hist, x, free):
 
 
 def _result(sc, truth_d, q_b_n_true, rows, sig, P_nav, est_g, est_a, var_g, var_a, earth,
-            ref, aiding, updates, model, extra, est_sensor, free):
-    """The ``FilterResult``: the solution against the dataset's truth, the sigmas, NEES."""
-    t = truth_d["t"]
-    q_s_b_true = quat_multiply(quat_conj(q_b_n_true), truth_d["q_s_n"])
-    truth = {"q_s_n": truth_d["q_s_n"], "v_n": truth_d["v_n"], "h": truth_d["h"],
-             "dlat": truth_d["lat"] - ref[0], "dlon": truth_d["lon"] - ref[1],
-             "q_b_n": q_b_n_true}
-    q_b_n = quat_multiply(rows[:, 0:4], quat_conj(q_s_b_true))
-    nav = {"q_s_n": rows[:, 0:4], "v_n": rows[:, 4:7], "h": rows[:, 9],
-           "dlat": rows[:, 7], "dlon": rows[:, 8], "q_b_n": q_b_n}
-    error = navigation_errors(truth, nav, earth, ref[0], ref[1])
+            ref, aiding, updates, model, extra, est_sensor, free, turntable):
+    """The ``FilterResult``: the solution against the dataset's truth (none without a
+    /truth: no error, no NEES; the body attitude then through the commanded table
+    angles), the sigmas, NEES."""
+    keep = np.arange(9) if free else np.array([0, 1, 2, 3, 4, 6, 7])
+    if truth_d is None:
+        t = np.arange(sc.n_out) * sc.output_every * sc.dt
+        alpha, beta = turntable.angles(t)
+        q_s_b = turntable.q_s_b(t)
+        table = {"turntable_angle": np.asarray(alpha, float) * np.ones_like(t),
+                 "turntable_angles": np.stack([alpha * np.ones_like(t),
+                                               beta * np.ones_like(t)], -1)}
+    else:
+        t = truth_d["t"]
+        q_s_b = quat_multiply(quat_conj(q_b_n_true), truth_d["q_s_n"])
+        table = {k: truth_d[k] for k in ("turntable_angle", "turntable_angles")}
+    q_b_n = quat_multiply(rows[:, 0:4], quat_conj(q_s_b))
     nav_out = {"lat": ref[0] + rows[:, 7], "lon": ref[1] + rows[:, 8], "h": rows[:, 9],
                "v_n": rows[:, 4:7], "q_s_n": rows[:, 0:4],
-               "euler": np.stack(euler_from_quat(q_b_n), -1),
-               "turntable_angle": truth_d["turntable_angle"],
-               "turntable_angles": truth_d["turntable_angles"]}
-    e = np.concatenate([error["phi"], error["dv"], error["dlat"][:, None],
-                        error["dlon"][:, None], error["dh"][:, None]], axis=1)
-    keep = np.arange(9) if free else np.array([0, 1, 2, 3, 4, 6, 7])
-    Pk = P_nav[:, keep][:, :, keep]
-    ek = e[:, keep]
-    nees = np.einsum("ni,ni->n", ek, np.linalg.solve(Pk, ek[:, :, None])[:, :, 0])
+               "euler": np.stack(euler_from_quat(q_b_n), -1), **table}
+    error, nees = {}, None
+    if truth_d is not None:
+        truth = {"q_s_n": truth_d["q_s_n"], "v_n": truth_d["v_n"], "h": truth_d["h"],
+                 "dlat": truth_d["lat"] - ref[0], "dlon": truth_d["lon"] - ref[1],
+                 "q_b_n": q_b_n_true}
+        nav = {"q_s_n": rows[:, 0:4], "v_n": rows[:, 4:7], "h": rows[:, 9],
+               "dlat": rows[:, 7], "dlon": rows[:, 8], "q_b_n": q_b_n}
+        error = navigation_errors(truth, nav, earth, ref[0], ref[1])
+        e = np.concatenate([error["phi"], error["dv"], error["dlat"][:, None],
+                            error["dlon"][:, None], error["dh"][:, None]], axis=1)
+        Pk = P_nav[:, keep][:, :, keep]
+        ek = e[:, keep]
+        nees = np.einsum("ni,ni->n", ek, np.linalg.solve(Pk, ek[:, :, None])[:, :, 0])
     sigma = {"phi": sig[:, 0:3], "dv": sig[:, 3:6], "dlat": sig[:, 6], "dlon": sig[:, 7],
              "dh": sig[:, 8], "gyro_bias": np.sqrt(np.maximum(var_g, 0.0)),
              "accel_bias": np.sqrt(np.maximum(var_a, 0.0))}
     # the position sigmas on /error's axes, through the same radii as its north and east
-    lat = truth_d["lat"]
+    at = nav_out if truth_d is None else truth_d
+    lat, h = at["lat"], at["h"]
     r_m, r_n = _earth.radii_array(earth, np.sin(lat))
-    sigma["north"] = sig[:, 6] * (r_m + truth_d["h"])
-    sigma["east"] = sig[:, 7] * (r_n + truth_d["h"]) * np.cos(lat)
+    sigma["north"] = sig[:, 6] * (r_m + h)
+    sigma["east"] = sig[:, 7] * (r_n + h) * np.cos(lat)
     sigma["up"] = sig[:, 8]
     names = model.names + tuple(extra)
     estimate = {"gyro_bias": est_g, "accel_bias": est_a, **est_sensor}
     for name, i in extra.items():
         sigma[name] = sig[:, i]
-    return FilterResult(sc, t, {k: v for k, v in truth_d.items() if k != "t"}, nav_out, error,
+    truth_out = {} if truth_d is None else {k: v for k, v in truth_d.items() if k != "t"}
+    return FilterResult(sc, t, truth_out, nav_out, error,
                         sigma, estimate, nees, keep.shape[0],
                         aiding, updates, names)

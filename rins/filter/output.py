@@ -17,6 +17,13 @@ truth), and beside them
 * ``/aiding``: the input's aiding streams, copied, so that outages and epochs are in the
   same file as the estimate.
 
+A record without /truth (``rins filter --align``) gives /nav, /sigma, /estimate,
+/innovation and /aiding: no /truth, /error or /nees. An aligned start adds the root
+attributes ``alignment`` (the mode), ``alignment_start`` and ``alignment_window`` [s],
+``alignment_euler`` (the coarse heading, pitch, roll [rad]), ``alignment_sigma`` (the
+prior's 1-sigma of phi E, N, U [rad]), ``alignment_bound`` (the closed-form bound, rad)
+and, with a truth, ``alignment_error`` (the coarse phi against it [rad]).
+
 Written atomically (temp then rename) with the same no-overwrite rule as ``rins run``.
 """
 from dataclasses import replace
@@ -76,7 +83,10 @@ def write_estimate(path, result, *, force=False, before_commit=None, dataset="")
     w = DatasetWriter(path, sc, force=force, memory=True)
     w.before_commit = before_commit
     with w:
-        w.sink(OutputBlock(0, result.t, result.truth, result.nav, result.error))
+        if result.error:
+            w.sink(OutputBlock(0, result.t, result.truth, result.nav, result.error))
+        else:
+            _nav_only(w, result)
         if sc.aiding is not None:
             for sensor in sc.aiding.sensors:
                 block = result.aiding_streams.get(sensor)
@@ -102,12 +112,47 @@ def write_estimate(path, result, *, force=False, before_commit=None, dataset="")
                for k, (u, f, t) in _SENSOR_META.items() if k in sensor},
             **{k: (result.estimate[k], (u, f, "estimated " + t), "xyz")
                for k, (u, f, t) in sf.items()}})
-        g = w.add_group("nees", result.t, {"nees": (result.nees, (
-            "1", "-", "normalised estimation error squared of the navigation states"), None)})
-        g.attrs["dof"] = result.dof
+        if result.nees is not None:
+            g = w.add_group("nees", result.t, {"nees": (result.nees, (
+                "1", "-", "normalised estimation error squared of the navigation states"),
+                None)})
+            g.attrs["dof"] = result.dof
         a = w._f.attrs
+        for k, (v, units) in _alignment_attrs(result.alignment).items():
+            a[k] = v
+            if units:
+                a[k + "_units"] = units
         a["filter_aiding"] = ",".join(result.aiding)
         a["filter_states"] = ",".join(result.state_names)
         a["filter_updates"] = ",".join(f"{k}={v}" for k, v in result.updates.items())
         a["filter_input"] = str(dataset)
     return path
+
+
+def _nav_only(w, result):
+    """/nav alone (a record without /truth: no /truth, no /error). The writer lays out
+    the three output groups of a dataset; the two without data go before any is
+    written, so that the file holds only what was filtered."""
+    from ..dataset import STATE_NAMES
+    for g in ("truth", "error"):
+        for key in [k for k in w._cols if k[0] == g]:
+            del w._cols[key]
+        del w._f[g]
+    w._cols["nav", "t"].append(result.t)
+    for name in STATE_NAMES:
+        w._cols["nav", name].append(result.nav[name])
+
+
+def _alignment_attrs(rep):
+    """The root attributes of an aligned start (``FilterResult.alignment``): name ->
+    (value, units)."""
+    if not rep:
+        return {}
+    out = {"alignment": (rep["mode"], ""), "alignment_start": (float(rep["t"]), "s"),
+           "alignment_window": (float(rep["window"]), "s"),
+           "alignment_euler": (rep["euler"], "rad"),
+           "alignment_sigma": (rep["sigma"], "rad"),
+           "alignment_bound": (rep["bound"], "rad")}
+    if "error" in rep:
+        out["alignment_error"] = (rep["error"], "rad")
+    return out
