@@ -96,7 +96,12 @@ def main(args):
             print(f"  final horizontal error {e['horizontal'][-1]:.4g} m, heading (phi_U) "
                   f"{np.degrees(e['phi'][-1, 2]) * 60:.4g} arcmin (1-sigma "
                   f"{np.degrees(s['phi'][-1, 2]) * 60:.4g} arcmin)")
-            print(f"  mean NEES {np.mean(result.nees[1:]):.3g} ({result.dof} states)")
+            # from the filter's start: the rows of an alignment's window hold its start
+            j = 1 + int(round(result.alignment["t"] / (result.t[1] - result.t[0]))) \
+                if result.alignment and result.t.shape[0] > 1 else 1
+            print(f"  mean NEES {np.mean(result.nees[j:]):.3g} ({result.dof} states"
+                  + (f", from t = {result.t[min(j, result.t.shape[0] - 1)]:g} s)"
+                     if j > 1 else ")"))
         else:
             print(f"  no /truth: final heading 1-sigma {np.degrees(s['phi'][-1, 2]) * 60:.4g} "
                   f"arcmin, horizontal 1-sigma "

@@ -3,7 +3,9 @@
 ``run_filter(path)`` re-mechanizes the dataset's measured increments (``/imu/dtheta``,
 ``/imu/dv``) with rins's own kernels and the scenario's algorithm, from the run's own
 initial state (the truth at t = 0 plus ``navigation.initial_errors``, the sample-0
-convention of ``rins.nav.state``), and fuses the aiding streams of ``/aiding`` with the
+convention of ``rins.nav.state``; or, with ``FilterOptions.alignment``, from the coarse
+alignment of ``rins.filter.alignment`` at the end of its window, never reading the truth,
+which a record need not have), and fuses the aiding streams of ``/aiding`` with the
 error-state model of ``rins.theory.error_state`` (``ErrorStateModel.from_scenario``: the
 15 states, and the Gauss-Markov states of the scenario's bias instability).
 
@@ -29,7 +31,7 @@ Left out (docs/dataset.md lists them): encoder errors (the turntable attitude is
 commanded one), the GNSS lever arm's sensitivity to phi, scale-factor and g-sensitivity
 states (``ErrorStateModel`` has scale-factor states; the filter does not switch them on).
 
-One module of some 540 lines on purpose: the reading of the dataset, the loop of stops
+One module of some 690 lines on purpose: the reading of the dataset, the loop of stops
 (mechanize, predict, update, feed back) and the assembly of the result share the state
 of one run, which the loop holds in local arrays for speed.
 """
@@ -128,7 +130,7 @@ class FilterResult:
     nis, dof} of every epoch (the normalised innovation squared of the epoch's rows, which
     the sequential scalar updates give as the sum of nu^2 / S); aiding_streams: every
     stream of the input file ({sensor: block}), copied into ESTIMATE.h5. A file without
-    /truth gives truth and error {} and nees None. alignment: ``_alignment_report`` of an
+    /truth gives truth and error {} and nees None. alignment: ``alignment.report`` of an
     aligned start ({} for a start from the truth)."""
     scenario: object
     t: np.ndarray
@@ -264,159 +266,6 @@ def _prior(sc, model, n, extra, streams, opts, fix_p, coarse=None):
     return P
 
 
-def _aligned_start(sc, imu, streams, opts, earth, ref, turntable, nsub, free):
-    """The coarse alignment the options ask for (``alignment``): (``Coarse``, the sample
-    k0 the filter starts after, the kernels' state at k0). AlignmentError (one line) when
-    the record cannot give it."""
-    dt, mode = sc.dt, opts.alignment
-    where = f"--align {mode}"
-    K = int(np.ceil(round(opts.alignment_time / dt) / nsub)) * nsub
-    if K < 2 or K > sc.n_steps:
-        raise alignment.AlignmentError(
-            f"--align-time: got {opts.alignment_time:g} s, expected at least two samples "
-            f"and at most the run's {sc.duration:g} s")
-    g, a = sc.imu.gyro, sc.imu.accel
-    bg = np.maximum(opts.gyro_bias, np.hypot(g.bias, g.turn_on_bias))
-    ba = np.maximum(opts.accel_bias, np.hypot(a.bias, a.turn_on_bias))
-    coarse = None
-    if mode in ("static", "auto"):
-        th, dv = imu.rows(1, K + 1)
-        pos, pos_sigma, lever = _start_position(streams, K * dt, sc, opts)
-        coarse = alignment.static_coarse(th, dv, np.arange(1, K + 1) * dt, dt, turntable,
-                                         earth, pos, g.noise, a.noise)
-        f_dev, w_dev = coarse.still
-        if f_dev > alignment.FORCE_STILL or w_dev > alignment.RATE_STILL:
-            if mode == "static" or "gnss" not in streams:
-                raise alignment.AlignmentError(
-                    f"{where}: the record does not stand still in its first "
-                    f"{K * dt:g} s (a 1 s mean specific force {f_dev:.3g} m/s^2 and rate "
-                    f"{np.degrees(w_dev):.3g} deg/s from the window's mean, expected below "
-                    f"{alignment.FORCE_STILL:g} m/s^2 and "
-                    f"{np.degrees(alignment.RATE_STILL):g} deg/s)" +
-                    ("; a moving start needs GNSS (--align gnss)" if "gnss" not in streams
-                     else "; use --align gnss for its moving start"))
-            coarse = None
-        else:
-            coarse.closed_form = _closed_form(coarse, bg, ba, g.noise, a.noise, earth)
-            if (mode == "auto" and "gnss" in streams
-                    and coarse.closed_form[2] > alignment.AUTO_HEADING_LIMIT):
-                coarse = None           # gyrocompassing too coarse for this IMU: the course
-            else:
-                if lever is not None:   # a GNSS antenna's fix: the navigation point below it
-                    coarse.position = _offset(earth, pos, -coarse.C_b_n @ lever)
-                coarse.position_sigma = pos_sigma
-                coarse.velocity_sigma = opts.velocity
-                k0 = K
-    if coarse is None:
-        if "gnss" not in streams:
-            raise alignment.AlignmentError(f"{where}: no GNSS stream fused to align a moving "
-                                           "start from (--aiding with gnss)")
-        coarse, k0 = _gnss_start(sc, imu, streams["gnss"], opts, earth, turntable, nsub, ba)
-    lat, lon, h = coarse.position
-    v = coarse.v_n.copy()
-    if not free:
-        v[2] = 0.0
-        coarse.v_n = v
-    q_b_n = quat_from_dcm(coarse.C_b_n)
-    state = np.zeros(STATE_SIZE)
-    state[0:4] = quat_multiply(q_b_n, turntable.q_s_b(np.array([k0 * dt]))[0])
-    state[4:7] = v
-    state[7], state[8], state[9] = lat - ref[0], lon - ref[1], h
-    return coarse, k0, state
-
-
-def _start_position(streams, t_a, sc, opts):
-    """(lat, lon, h) [rad, rad, m] of a standstill start, its 1-sigma E, N, U [m] and the
-    GNSS lever arm (body, m) when it comes from GNSS fixes (None otherwise): the mean of
-    the known-position fixes up to t_a [s] (else the first), else of the GNSS fixes, else
-    the scenario's site (the start the record declares)."""
-    for s in ("position", "gnss"):
-        if s in streams:
-            block, cfg = streams[s]
-            m = max(1, int(np.searchsorted(block["t"], t_a, side="right")))
-            noise = cfg["noise"] if s == "position" else cfg["position_noise"]
-            sig = np.broadcast_to(np.asarray(noise, float), 3) / np.sqrt(m)
-            pos = tuple(float(np.mean(block[k][:m])) for k in ("lat", "lon", "h"))
-            lever = np.asarray(cfg["lever_arm"], float) if s == "gnss" else None
-            return pos, sig, lever
-    site = sc.site
-    return ((site.latitude, site.longitude, site.height), np.full(3, opts.position), None)
-
-
-def _offset(earth, pos, d_n):
-    """The point d_n (3,) [m ENU] away from pos (lat, lon, h)."""
-    north_m, east_m = _earth.metres_per_radian(earth, pos[0], pos[2])
-    return (pos[0] + d_n[1] / north_m, pos[1] + d_n[0] / east_m, pos[2] + d_n[2])
-
-
-def _gnss_start(sc, imu, stream, opts, earth, turntable, nsub, ba):
-    """The moving start: the first two GNSS epochs, one interval apart, both with a
-    horizontal speed of at least ``opts.alignment_speed``; (``Coarse``, k0)."""
-    dt = sc.dt
-    block, cfg = stream
-    t, v = block["t"], block["v_n"]
-    speed = np.hypot(v[:, 0], v[:, 1])
-    step = np.median(np.diff(t)) if t.shape[0] > 1 else np.inf
-    ok = np.flatnonzero((speed[:-1] >= opts.alignment_speed)
-                        & (speed[1:] >= opts.alignment_speed)
-                        & (np.diff(t) <= 1.5 * step))
-    if ok.shape[0] == 0:
-        raise alignment.AlignmentError(
-            f"--align gnss: the GNSS horizontal speed never stays at {opts.alignment_speed:g} "
-            f"m/s or more over two epochs (its largest {speed.max():.3g} m/s); the course "
-            "gives no heading: lower --align-speed or use --align static at a standstill")
-    i = int(ok[0])
-    ka, kb = (int(np.ceil(round(t[j] / dt) / nsub)) * nsub for j in (i, i + 1))
-    th, dv = imu.rows(ka + 1, kb + 1)
-    fixes = [{"t": kk * dt, "lat": block["lat"][j], "lon": block["lon"][j],
-              "h": block["h"][j], "v_n": v[j],
-              "velocity_noise": np.asarray(cfg["velocity_noise"], float)}
-             for kk, j in ((ka, i), (kb, i + 1))]
-    coarse = alignment.gnss_coarse(th, dv, np.arange(ka + 1, kb + 1) * dt, dt, turntable,
-                                   earth, fixes[0], fixes[1], sc.imu.accel.noise, ba)
-    lever = np.asarray(cfg["lever_arm"], float)
-    coarse.position = _offset(earth, coarse.position, -coarse.C_b_n @ lever)
-    coarse.position_sigma = np.asarray(cfg["position_noise"], float)
-    lat = coarse.position[0]
-    g = _earth.gravity(earth, np.sin(lat), coarse.position[2])
-    sv = coarse.velocity_sigma
-    level = np.hypot(ba / g, np.sqrt(2) * sv / (coarse.window * g))
-    coarse.closed_form = np.array([level[1], level[0],
-                                   np.hypot(sv / speed[i + 1], alignment.SIDESLIP)])
-    return coarse, kb
-
-
-def _closed_form(coarse, bg, ba, arw, vrw, earth):
-    """``alignment.closed_form_sigma`` of a static coarse alignment: the IMU-frame bias
-    sigmas bg, ba (3,) taken to the level frame through C_b^n M (the table's mean
-    attitude over the window), the white noise taken as isotropic."""
-    C = coarse.C_b_n @ coarse.M
-    sg = np.sqrt(np.diag(C @ np.diag(bg ** 2) @ C.T))
-    sa = np.sqrt(np.diag(C @ np.diag(ba ** 2) @ C.T))
-    lat, _, h = coarse.position
-    g = _earth.gravity(earth, np.sin(lat), h)
-    return alignment.closed_form_sigma(sg[0], sa[0], sa[1],
-                                       np.sqrt(np.mean(np.asarray(arw, float) ** 2)),
-                                       np.sqrt(np.mean(np.asarray(vrw, float) ** 2)),
-                                       coarse.window, lat, g)
-
-
-def _alignment_report(coarse, result, sc, opts, j0):
-    """What the alignment did, for the summary and ESTIMATE.h5's attributes: mode, start
-    t [s], window [s], the coarse body attitude (heading, pitch, roll) [rad], the prior's
-    1-sigma of phi E, N, U [rad] (``sigma``), the closed-form bound (``bound``), the
-    standstill test's deviations, and with a truth the coarse attitude's error phi [rad]
-    (the error at the start row)."""
-    from ..rotations import euler_from_dcm
-    rep = {"mode": coarse.mode, "t": coarse.t, "window": coarse.window,
-           "euler": np.array(euler_from_dcm(coarse.C_b_n), float),
-           "sigma": coarse.sigma, "bound": coarse.closed_form,
-           "still": np.array(coarse.still, float)}
-    if result.error:
-        rep["error"] = result.error["phi"][j0].copy()
-    return rep
-
-
 class _ImuReader:
     """Rows of /imu/dtheta and /imu/dv read in blocks (the file is read once, in order)."""
 
@@ -519,7 +368,7 @@ def _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter, protect)
         state = initial_state(earth, tr0, nav_cfg.initial_errors, ref)
     else:
         # from the measurements alone: the filter starts at the end of the alignment
-        coarse, k0, state = _aligned_start(sc, imu, streams, opts, earth, ref, turntable,
+        coarse, k0, state = alignment.start(sc, imu, streams, opts, earth, ref, turntable,
                                            nsub, free)
     th0, dv0 = imu.rows(k0, k0 + 1)
     prev = np.concatenate([th0[0], dv0[0]])
@@ -583,6 +432,12 @@ def _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter, protect)
     j0 = slice(0, k0 // every + 1)
     P_nav[j0] = kf.P[:9, :9]
     rows[j0] = state
+    if k0:
+        # the body's start attitude over the window, the IMU turned by the table in it
+        t_w = np.arange(j0.stop) * every * dt
+        q_b_n0 = quat_multiply(state[0:4], quat_conj(turntable.q_s_b(np.array([k0 * dt]))[0]))
+        rows[j0, 0:4] = quat_multiply(np.broadcast_to(q_b_n0, (t_w.shape[0], 4)),
+                                      turntable.q_s_b(t_w))
     sig[j0] = np.sqrt(np.diag(kf.P))
     var_g[j0], var_a[j0] = np.diag(S_g @ kf.P @ S_g.T), np.diag(S_a @ kf.P @ S_a.T)
     for name, sl in sf_blocks.items():
@@ -700,7 +555,7 @@ def _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter, protect)
     result = _result(sc, truth_d, q_b_n_true, rows, sig, P_nav, est_g, est_a, var_g, var_a,
                      earth, ref, aiding, updates, model, extra, est_sensor, free, turntable)
     if coarse is not None:
-        result.alignment = _alignment_report(coarse, result, sc, opts, k0 // every)
+        result.alignment = alignment.report(coarse, result, sc, opts, k0 // every)
     for name in sf_blocks:
         result.estimate[name] = est_sf[name]
         result.sigma[name] = np.sqrt(np.maximum(var_sf[name], 0.0))

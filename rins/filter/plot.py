@@ -14,6 +14,9 @@ Ten panels over time (h, or min up to 2 h, or s up to 2 min):
 * the gyro [deg/h] and accelerometer [ug] bias estimates of each axis with +-1 sigma,
   and the true total bias where the dataset stores it (``/truth/imu_errors``).
 
+An estimate of a record without /truth (``rins filter --align``) has no /error and no
+/nees: the panels then draw the filter's sigma alone and say that there is no NEES.
+
 Aiding outages (a gap of more than 2.5 epochs in ``/aiding/<sensor>/t``) are shaded grey
 in every panel over time. Legends sit above their panels; the title names the dataset
 and the streams fused.
@@ -30,7 +33,7 @@ UG = 9.80665e-6                 # m/s^2 per micro-g
 
 def is_estimate(h):
     """Whether the open file ``h`` (``rins.io.hdf5.HDF5File``) is an ESTIMATE.h5."""
-    return h.has("/sigma") and h.has("/nees") and h.has("/estimate")
+    return h.has("/sigma") and h.has("/estimate")
 
 
 def _read(path):
@@ -38,19 +41,21 @@ def _read(path):
     from ..io.hdf5 import open_hdf5
     d = {}
     with open_hdf5(path) as h:
-        n = h.dataset("/error/t", "f8", (None,)).shape[0]
+        n = h.dataset("/sigma/t", "f8", (None,)).shape[0]
 
         def rows(g, k):
             return h.read(f"/{g}/{k}", "f8", (n,) + ((_WIDTH[k],) if k in _WIDTH else
                                                     (3,) if k.endswith("_bias") else ()))
-        d["t"] = rows("error", "t")
+        d["t"] = rows("sigma", "t")
+        # a record filtered without /truth has no /error and no /nees: sigma alone
+        d["truth"] = h.has("/error")
         for k in ("north", "east", "dh", "dv", "phi"):
-            d[k] = rows("error", k)
+            d[k] = rows("error", k) if d["truth"] else None
         d["sigma"] = {k: rows("sigma", k) for k in ("north", "east", "up", "dv", "phi",
                                                     "gyro_bias", "accel_bias")}
         d["estimate"] = {k: rows("estimate", k) for k in ("gyro_bias", "accel_bias")}
-        d["nees"] = rows("nees", "nees")
-        d["dof"] = int(h.attr("/nees", "dof", "int"))
+        d["nees"] = rows("nees", "nees") if h.has("/nees") else None
+        d["dof"] = int(h.attr("/nees", "dof", "int")) if h.has("/nees") else 0
         d["truth_bias"] = {k: rows("truth/imu_errors", k) for k in ("gyro_bias", "accel_bias")
                            if h.has(f"/truth/imu_errors/{k}")}
         d["nis"] = {}
@@ -82,7 +87,10 @@ def outages(epochs):
 
 
 def _banded(a, t, err, sig, color, label, one_sigma=True):
-    a.plot(t, err, color=color, lw=1.0, label=label)
+    if err is not None:
+        a.plot(t, err, color=color, lw=1.0, label=label)
+    else:                   # no truth: the filter's sigma alone, labelled with the axis
+        a.plot([], [], color=color, lw=1.0, label=label.replace("error", "sigma"))
     if one_sigma:
         a.fill_between(t, -sig, sig, color=color, alpha=0.15, lw=0)
     a.plot(t, 3 * sig, "--", color=color, lw=0.8)
@@ -104,8 +112,9 @@ def figure(path):
     t = d["t"] / scale
     fig, ax = plt.subplots(5, 2, figsize=(13, 17), sharex=True, layout="constrained")
     fused = f", fused: {plain_text(d['fused'])}" if d["fused"] else ""
-    fig.suptitle(f"{plain_text(d['name'])}: filter errors against the truth, with the filter's "
-                 f"sigma{fused}")
+    what = "filter errors against the truth, with the filter's sigma" if d["truth"] else \
+        "the filter's sigma (no /truth to score it against)"
+    fig.suptitle(f"{plain_text(d['name'])}: {what}{fused}")
     s = d["sigma"]
     for a, key, sk, label in ((ax[0, 0], "north", "north", "north"),
                               (ax[0, 1], "east", "east", "east"),
@@ -114,23 +123,31 @@ def figure(path):
         a.set_ylabel(f"{label} position error [m]")
     a = ax[1, 1]
     for i, c in enumerate("ENU"):
-        _banded(a, t, d["dv"][:, i], s["dv"][:, i], f"C{i}", f"dV_{c}", one_sigma=False)
+        _banded(a, t, d["dv"][:, i] if d["truth"] else None, s["dv"][:, i], f"C{i}",
+                f"dV_{c}", one_sigma=False)
     a.set_ylabel("velocity error [m/s]")
-    k, au = angle_unit(np.concatenate([d["phi"][:, :2].ravel(), 3 * s["phi"][:, :2].ravel()]))
+    phi = d["phi"] if d["truth"] else np.zeros_like(s["phi"])
+    k, au = angle_unit(np.concatenate([phi[:, :2].ravel(), 3 * s["phi"][:, :2].ravel()]))
     a = ax[2, 0]
     for i, c in enumerate("EN"):
-        _banded(a, t, d["phi"][:, i] / k, s["phi"][:, i] / k, f"C{i}", f"phi_{c}",
-                one_sigma=False)
+        _banded(a, t, d["phi"][:, i] / k if d["truth"] else None, s["phi"][:, i] / k,
+                f"C{i}", f"phi_{c}", one_sigma=False)
     a.set_ylabel(f"level misalignment [{au}]")
-    k, au = angle_unit(np.concatenate([d["phi"][:, 2], 3 * s["phi"][:, 2]]))
+    k, au = angle_unit(np.concatenate([phi[:, 2], 3 * s["phi"][:, 2]]))
     a = ax[2, 1]
-    _banded(a, t, d["phi"][:, 2] / k, s["phi"][:, 2] / k, "C2", "phi_U (azimuth)")
+    _banded(a, t, d["phi"][:, 2] / k if d["truth"] else None, s["phi"][:, 2] / k, "C2",
+            "phi_U (azimuth)")
     a.set_ylabel(f"azimuth misalignment [{au}]")
     a = ax[3, 0]
-    lo, hi = chi2.ppf([0.025, 0.975], d["dof"])
-    a.semilogy(t[1:], d["nees"][1:], color="C0", lw=0.8, label=f"NEES ({d['dof']} states)")
-    a.axhspan(lo, hi, color="C2", alpha=0.15, label="chi-square 95 %")
-    a.axhline(d["dof"], color="C2", lw=0.8)
+    if d["nees"] is not None:
+        lo, hi = chi2.ppf([0.025, 0.975], d["dof"])
+        a.semilogy(t[1:], d["nees"][1:], color="C0", lw=0.8,
+                   label=f"NEES ({d['dof']} states)")
+        a.axhspan(lo, hi, color="C2", alpha=0.15, label="chi-square 95 %")
+        a.axhline(d["dof"], color="C2", lw=0.8)
+    else:
+        a.text(0.5, 0.5, "no NEES: the file has no /truth", ha="center", va="center",
+               transform=a.transAxes)
     a.set_ylabel("NEES [1]")
     a = ax[3, 1]
     for i, (sensor, (te, nis, dof)) in enumerate(sorted(d["nis"].items())):
