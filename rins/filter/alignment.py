@@ -255,9 +255,13 @@ def start(sc, imu, streams, opts, earth, ref, turntable, nsub, free):
     g, a = sc.imu.gyro, sc.imu.accel
     bg = np.maximum(opts.gyro_bias, np.hypot(g.bias, g.turn_on_bias))
     ba = np.maximum(opts.accel_bias, np.hypot(a.bias, a.turn_on_bias))
+    if not opts.alignment_speed > 0.0:
+        raise AlignmentError(f"--align-speed: got {opts.alignment_speed:g} m/s, expected a "
+                             "speed above 0")
     coarse = None
     if mode in ("static", "auto"):
         th, dv = imu.rows(1, K + 1)
+        _finite(th, dv, 1)
         pos, pos_sigma, lever = _start_position(streams, K * dt, sc, opts)
         coarse = static_coarse(th, dv, np.arange(1, K + 1) * dt, dt, turntable,
                                          earth, pos, g.noise, a.noise)
@@ -300,6 +304,15 @@ def start(sc, imu, streams, opts, earth, ref, turntable, nsub, free):
     state[4:7] = v
     state[7], state[8], state[9] = lat - ref[0], lon - ref[1], h
     return coarse, k0, state
+
+
+def _finite(th, dv, k_first):
+    """AlignmentError naming the first IMU sample of the window that is not finite."""
+    bad = ~(np.isfinite(th).all(axis=1) & np.isfinite(dv).all(axis=1))
+    if bad.any():
+        k = k_first + int(np.flatnonzero(bad)[0])
+        raise AlignmentError(f"/imu sample {k} (in the alignment's window): got a non-finite "
+                             "increment, expected finite dtheta and dv")
 
 
 def _start_position(streams, t_a, sc, opts):
@@ -345,6 +358,7 @@ def _gnss_start(sc, imu, stream, opts, earth, turntable, nsub, ba):
     i = int(ok[0])
     ka, kb = (int(np.ceil(round(t[j] / dt) / nsub)) * nsub for j in (i, i + 1))
     th, dv = imu.rows(ka + 1, kb + 1)
+    _finite(th, dv, ka + 1)
     fixes = [{"t": kk * dt, "lat": block["lat"][j], "lon": block["lon"][j],
               "h": block["h"][j], "v_n": v[j],
               "velocity_noise": np.asarray(cfg["velocity_noise"], float)}

@@ -270,3 +270,18 @@ def test_refusals_of_an_alignment_the_record_cannot_give(static_bare, tmp_path, 
     refused(["filter", moving, "-o", keep, "--force", "--align", "--align-time", "20 s"],
             capsys, "does not stand still", "GNSS")
     assert keep.read_bytes() == b"kept"
+
+
+def test_a_non_finite_increment_in_the_window_is_named(static_bare, tmp_path, capsys):
+    _, _, bare = static_bare
+    bad = tmp_path / "nan.h5"
+    shutil.copy(bare, bad)
+    with h5py.File(bad, "a") as f:
+        a = f["imu/dtheta"][()]
+        a[100, 0] = np.nan
+        f["imu/dtheta"][...] = a
+    refused(["filter", bad, "-o", tmp_path / "o.h5", "--align"], capsys, "/imu sample 100",
+            "non-finite")
+    refused(["filter", bare, "-o", tmp_path / "o.h5", "--align", "gnss", "--align-speed",
+             "0 m/s"], capsys, "--align-speed")
+    assert not (tmp_path / "o.h5").exists()
