@@ -370,10 +370,16 @@ def _gnss_start(sc, imu, stream, opts, earth, turntable, nsub, ba):
     coarse.position_sigma = np.asarray(cfg["position_noise"], float)
     lat = coarse.position[0]
     g = _earth.gravity(earth, np.sin(lat), coarse.position[2])
-    sv = coarse.velocity_sigma
-    level = np.hypot(ba / g, np.sqrt(2) * sv / (coarse.window * g))
-    coarse.closed_form = np.array([level[1], level[0],
-                                   np.hypot(sv / speed[i + 1], SIDESLIP)])
+    # levelling against a GNSS acceleration: the accelerometer bias (taken to the level
+    # frame) and two velocity fixes' noise over the interval, over g; heading: the
+    # horizontal velocity noise over the speed and the sideslip
+    C = coarse.C_b_n @ coarse.M
+    sa = np.sqrt(np.diag(C @ np.diag(ba ** 2) @ C.T))
+    sv = np.asarray(cfg["velocity_noise"], float)
+    acc = np.sqrt(2) * sv / coarse.window
+    coarse.closed_form = np.array([np.hypot(sa[1], acc[1]) / g, np.hypot(sa[0], acc[0]) / g,
+                                   np.hypot(np.hypot(sv[0], sv[1]) / np.sqrt(2) /
+                                            speed[i + 1], SIDESLIP)])
     return coarse, kb
 
 
