@@ -157,12 +157,12 @@ class FilterResult:
 
 
 def _read_dataset(path, aiding):
-    """The scenario, the /truth group (None when the file has none), the aiding streams asked for (all in the file when
-    ``aiding`` is None) and the open /imu group's file (a ``rins.io.hdf5.HDF5File``:
-    links, storage and declared sizes checked before anything is read), every dataset
-    checked against the stored scenario (float64, its rows and widths);
-    DatasetFormatError on a file this filter cannot read (one line naming the file and
-    the path in it). A logged trajectory comes from the dataset's stored copy."""
+    """The scenario, the /truth group (None when the file has none), the aiding streams
+    asked for (all in the file when ``aiding`` is None) and the open /imu group's file (a
+    ``rins.io.hdf5.HDF5File``: links, storage and declared sizes checked before anything
+    is read), every dataset checked against the stored scenario (float64, its rows and
+    widths); DatasetFormatError on a file this filter cannot read (one line naming the
+    file and the path in it). A logged trajectory comes from the dataset's stored copy."""
     from ..aiding import NOISE_ATTRS, STREAM_META
     from ..dataset import STATE_NAMES, _WIDTH, open_dataset, stored_scenario
     h = open_dataset(path)
