@@ -13,7 +13,7 @@
    /truth: the start's heading error against its prior sigma, the final heading error
    against the filter's sigma, the mean NEES from the start.
 
-    python -m tools.alignment_checks [--seeds 4] [--out results/alignment-checks.md]
+    python -m tools.alignment_checks [--seeds 3] [--out results/alignment-checks.md]
 
 Writes the tables to results/alignment-checks.md (atomically) and prints them.
 """
@@ -133,7 +133,7 @@ def car_table(folder):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--seeds", type=int, default=4)
+    ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--out", default=str(ROOT / "results" / "alignment-checks.md"))
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as folder:

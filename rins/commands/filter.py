@@ -57,7 +57,8 @@ def main(args):
         return base.fail(str(e))
     from ..filter.alignment import MODES
     if args.align not in MODES:
-        return base.fail(f"--align: got '{args.align}', expected one of {', '.join(MODES)}")
+        return base.fail(f"--align: got '{args.align}', expected one of {', '.join(MODES)} "
+                         "(a bare --align goes after the dataset)")
     from ..config.units import parse_quantity
     align_time = parse_quantity(args.align_time, "time", "--align-time")
     align_speed = parse_quantity(args.align_speed, "velocity", "--align-speed")
