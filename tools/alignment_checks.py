@@ -12,8 +12,10 @@
 2. The car (scenarios/filter-car.yaml) with ``--align gnss`` on the dataset without
    /truth: the start's heading error against its prior sigma, the final heading error
    against the filter's sigma, the mean NEES from the start.
+3. The coarse alignment alone over 20 seeds of a 70 s standstill, no table and a table
+   turning at 5 deg/s: the rms of its error over the prior's sigma per axis.
 
-    python -m tools.alignment_checks [--seeds 3] [--out results/alignment-checks.md]
+    python -m tools.alignment_checks [--seeds 3] [--coarse-seeds 20] [--out results/alignment-checks.md]
 
 Writes the tables to results/alignment-checks.md (atomically) and prints them.
 """
@@ -131,14 +133,38 @@ def car_table(folder):
             f"with /truth); {sec:.1f} s."]
 
 
+def coarse_seeds(folder, seeds):
+    """The coarse alignment alone over ``seeds`` seeds of a 70 s standstill (the 60 s
+    window): the rms over the seeds of its error (the filter's error at the start row,
+    against the dataset's truth) over the prior's 1-sigma, per E, N, U; no table and a
+    table turning at 5 deg/s."""
+    base = load_scenario(ROOT / "scenarios" / "filter-static.yaml")
+    lines = [f"Coarse alignment over {seeds} seeds (70 s, window 60 s): rms of error / prior "
+             "sigma, E, N, U"]
+    for name, over in (("none", ["turntable.scheme=none"]),
+                       ("continuous 5 deg/s", ["turntable.scheme=continuous",
+                                               "turntable.rate=5 deg/s"])):
+        z = []
+        for seed in range(1, seeds + 1):
+            sc = with_overrides(base, ["duration=70 s", f"seed={seed}"] + over)
+            full, _ = datasets(sc, folder)
+            rep = run_filter(full, options=FilterOptions(alignment="static")).alignment
+            z.append(rep["error"] / rep["sigma"])
+        rms = np.sqrt(np.mean(np.square(z), axis=0))
+        lines.append(f"- {name}: {rms[0]:.2f}, {rms[1]:.2f}, {rms[2]:.2f}")
+    return lines
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--coarse-seeds", type=int, default=20)
     ap.add_argument("--out", default=str(ROOT / "results" / "alignment-checks.md"))
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as folder:
         lines, _ = static_table(folder, args.seeds)
         lines += [""] + car_table(folder)
+        lines += [""] + coarse_seeds(folder, args.coarse_seeds)
     text = "# rins filter --align\n\n`python -m tools.alignment_checks`\n\n" + \
         "\n".join(lines) + "\n"
     print(text)
