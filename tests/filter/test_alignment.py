@@ -200,9 +200,14 @@ def test_without_truth_the_static_filter_reaches_the_gyrocompass_limit(static_ba
 
 
 def test_the_aligned_filter_on_a_dataset_with_truth_reports_the_coarse_error(static_bare):
-    _, full, _ = static_bare
+    _, full, bare = static_bare
     r = run_filter(full, options=FilterOptions(alignment="static"))
     rep = r.alignment
+    # the truth is only scored against: with it or without it, the same solution, bit for bit
+    rb = run_filter(bare, options=FilterOptions(alignment="static"))
+    for k in ("q_s_n", "v_n", "lat", "lon", "h"):
+        np.testing.assert_array_equal(r.nav[k], rb.nav[k])
+    np.testing.assert_array_equal(r.sigma["phi"], rb.sigma["phi"])
     assert rep["mode"] == "static" and rep["t"] == 60.0
     # the coarse error is the filter's error at the start row, within 3 of its sigma
     assert np.all(np.abs(rep["error"]) < 3 * rep["sigma"])
