@@ -3,7 +3,9 @@
 ``run_filter(path)`` re-mechanizes the dataset's measured increments (``/imu/dtheta``,
 ``/imu/dv``) with rins's own kernels and the scenario's algorithm, from the run's own
 initial state (the truth at t = 0 plus ``navigation.initial_errors``, the sample-0
-convention of ``rins.nav.state``), and fuses the aiding streams of ``/aiding`` with the
+convention of ``rins.nav.state``; or, with ``FilterOptions.alignment``, from the coarse
+alignment of ``rins.filter.alignment`` at the end of its window, never reading the truth,
+which a record need not have), and fuses the aiding streams of ``/aiding`` with the
 error-state model of ``rins.theory.error_state`` (``ErrorStateModel.from_scenario``: the
 15 states, and the Gauss-Markov states of the scenario's bias instability).
 
@@ -28,7 +30,7 @@ the middle of the step.
 Left out (docs/dataset.md lists them): encoder errors (the turntable attitude is the
 commanded one), the GNSS lever arm's sensitivity to phi, scale-factor asymmetry.
 
-One module of some 540 lines on purpose: the reading of the dataset, the loop of stops
+One module of some 690 lines on purpose: the reading of the dataset, the loop of stops
 (mechanize, predict, update, feed back) and the assembly of the result share the state
 of one run, which the loop holds in local arrays for speed.
 """
@@ -49,6 +51,7 @@ from ..rotations import (dcm_from_euler, dcm_from_quat, euler_from_quat, quat_co
                          quat_from_dcm, quat_from_rotvec_np, quat_multiply, rotvec_from_quat)
 from ..theory.error_state import AXES, BA, BG, PAIRS, ErrorStateModel, discretize
 from ..truth.turntable import from_config
+from . import alignment
 from . import measurements as meas
 
 SENSORS = ("gnss", "baro", "odometer", "zupt", "position")
@@ -65,7 +68,12 @@ class FilterOptions:
     error states switched on (``STATES``: the gyro and accelerometer scale factors and
     misalignments, the gyros' g-sensitivity), their 1-sigma prior the larger of the floor
     here and the scenario's |value| per term: ``scale_factor`` [-], ``misalignment``
-    [rad], ``g_sensitivity`` [rad/s per m/s^2]."""
+    [rad], ``g_sensitivity`` [rad/s per m/s^2].
+    alignment: how the filter starts (``rins.filter.alignment.MODES``): 'none' from the
+    truth at t = 0 plus ``navigation.initial_errors``; 'static' from the analytic coarse
+    alignment of the first ``alignment_time`` [s] of a standstill; 'gnss' from the GNSS
+    course at the first two epochs faster than ``alignment_speed`` [m/s]; 'auto' static
+    at a standstill (GNSS instead when the gyrocompass bound passes 2 deg), else gnss."""
     attitude: tuple = (20 * ARCSEC_RAD, 20 * ARCSEC_RAD, 0.5 * DEG_RAD)
     velocity: float = 0.01
     position: float = 0.1
@@ -79,6 +87,9 @@ class FilterOptions:
     scale_factor: float = 1e-5
     misalignment: float = 10.0 * ARCSEC_RAD
     g_sensitivity: float = 0.01 * DEG_H_RAD_S / 9.80665
+    alignment: str = "none"
+    alignment_time: float = 60.0
+    alignment_speed: float = 2.0
 
 
 #: the further error states ``FilterOptions.states`` (``rins filter --states``) switches
@@ -126,7 +137,9 @@ class FilterResult:
     position E, N, U then velocity E, N, U; units of the row, m or m/s) and {epoch_t [s],
     nis, dof} of every epoch (the normalised innovation squared of the epoch's rows, which
     the sequential scalar updates give as the sum of nu^2 / S); aiding_streams: every
-    stream of the input file ({sensor: block}), copied into ESTIMATE.h5."""
+    stream of the input file ({sensor: block}), copied into ESTIMATE.h5. A file without
+    /truth gives truth and error {} and nees None. alignment: ``alignment.report`` of an
+    aligned start ({} for a start from the truth)."""
     scenario: object
     t: np.ndarray
     truth: dict
@@ -142,6 +155,7 @@ class FilterResult:
     innovation: dict = field(default_factory=dict)
     aiding_streams: dict = field(default_factory=dict)
     prior: dict = field(default_factory=dict)
+    alignment: dict = field(default_factory=dict)
 
     def learned(self):
         """[(state, axis)] of the sensor error states whose 1-sigma fell below half their
@@ -152,12 +166,12 @@ class FilterResult:
 
 
 def _read_dataset(path, aiding):
-    """The scenario, the /truth group, the aiding streams asked for (all in the file when
-    ``aiding`` is None) and the open /imu group's file (a ``rins.io.hdf5.HDF5File``:
-    links, storage and declared sizes checked before anything is read), every dataset
-    checked against the stored scenario (float64, its rows and widths);
-    DatasetFormatError on a file this filter cannot read (one line naming the file and
-    the path in it). A logged trajectory comes from the dataset's stored copy."""
+    """The scenario, the /truth group (None when the file has none), the aiding streams
+    asked for (all in the file when ``aiding`` is None) and the open /imu group's file (a
+    ``rins.io.hdf5.HDF5File``: links, storage and declared sizes checked before anything
+    is read), every dataset checked against the stored scenario (float64, its rows and
+    widths); DatasetFormatError on a file this filter cannot read (one line naming the
+    file and the path in it). A logged trajectory comes from the dataset's stored copy."""
     from ..aiding import NOISE_ATTRS, STREAM_META
     from ..dataset import STATE_NAMES, _WIDTH, open_dataset, stored_scenario
     h = open_dataset(path)
@@ -196,10 +210,12 @@ def _read_dataset(path, aiding):
                 h.attr(g, k, "float")
             streams[s] = (block, attrs)
         n_out = sc.n_out
-        truth = {"t": h.read("/truth/t", "f8", (n_out,))}
-        for k in STATE_NAMES:
-            truth[k] = h.read(f"/truth/{k}", "f8", (n_out,) + ((_WIDTH[k],) if k in _WIDTH
-                                                                else ()))
+        truth = None                    # a record: no truth, the filter aligns itself
+        if h.has("/truth"):
+            truth = {"t": h.read("/truth/t", "f8", (n_out,))}
+            for k in STATE_NAMES:
+                truth[k] = h.read(f"/truth/{k}", "f8", (n_out,) + ((_WIDTH[k],) if k in
+                                                                    _WIDTH else ()))
     except BaseException:
         h.close()
         raise
@@ -224,11 +240,20 @@ def _model(sc, aiding, opts):
     return model, model.n + len(extra), extra
 
 
-def _prior(sc, model, n, extra, streams, opts, fix_p):
-    ie = sc.navigation.initial_errors
-    att = np.maximum(np.asarray(opts.attitude, float), np.abs(ie.attitude))
-    vel = np.maximum(opts.velocity, np.abs(ie.velocity))
-    pos = np.maximum(opts.position, np.abs(ie.position))
+def _prior(sc, model, n, extra, streams, opts, fix_p, coarse=None):
+    """The filter's initial covariance (n, n); with ``coarse`` (an aligned start) the
+    velocity and position sigmas are the alignment's (at least the floors of ``opts``),
+    never the truth-start's ``navigation.initial_errors``; its attitude block is then
+    replaced by ``alignment.correlated_prior``."""
+    if coarse is None:
+        ie = sc.navigation.initial_errors
+        att = np.maximum(np.asarray(opts.attitude, float), np.abs(ie.attitude))
+        vel = np.maximum(opts.velocity, np.abs(ie.velocity))
+        pos = np.maximum(opts.position, np.abs(ie.position))
+    else:
+        att = np.asarray(opts.attitude, float)
+        vel = np.maximum(opts.velocity, coarse.velocity_sigma)
+        pos = np.maximum(opts.position, coarse.position_sigma)
     g, a = sc.imu.gyro, sc.imu.accel
     bg = np.maximum(opts.gyro_bias, np.hypot(g.bias, g.turn_on_bias))
     ba = np.maximum(opts.accel_bias, np.hypot(a.bias, a.turn_on_bias))
@@ -325,7 +350,10 @@ def run_filter(path, aiding=None, options=None, progress=False, protect=None):
     """Filter the rins dataset at ``path`` (format 2 with /imu and /aiding); aiding: the
     stream names to fuse (default: all in the file). Returns a ``FilterResult`` at the
     dataset's output rate. Raises DatasetFormatError (one line) for a file it cannot read,
-    ValueError (one line) for ``options.states`` it does not have (``parse_states``).
+    ValueError (one line) for ``options.states`` it does not have (``parse_states``) or an
+    alignment the record cannot give (``alignment.AlignmentError``: no standstill and no
+    GNSS, a window longer than the run). A file without /truth needs
+    ``options.alignment`` (DatasetFormatError otherwise); its result has no error, NEES.
     protect: a context-manager factory wrapped around every HDF5 call (``rins filter``
     passes its signal guard's ``protected``, so that a signal ends the run between reads).
     """
@@ -334,11 +362,19 @@ def run_filter(path, aiding=None, options=None, progress=False, protect=None):
     from threadpoolctl import threadpool_limits
     opts = options or FilterOptions()
     opts = replace(opts, states=parse_states(opts.states))
+    if opts.alignment not in alignment.MODES:
+        raise ValueError(f"--align: got '{opts.alignment}', expected one of "
+                         f"{', '.join(alignment.MODES)}")
     protect = protect or nullcontext
     with protect():
         f, sc, truth_d, aiding, every = _read_dataset(path, aiding)
     streams = {s: every[s] for s in aiding}
     try:
+        if truth_d is None and opts.alignment == "none":
+            raise DatasetFormatError(
+                f"'{path}': no /truth group to start the filter from; add --align (static: "
+                "a standstill start with ZUPT and known position; gnss: a moving start with "
+                "GNSS; auto: either) to align it from its own measurements")
         check_streams(streams, sc.dt, sc.duration, path)
     except BaseException:
         f.close()
@@ -369,16 +405,24 @@ def _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter, protect)
     vertical = VERTICAL_MODES["free" if free else "fixed"]
     turntable = from_config(sc.turntable.config())
 
-    # truth at t = 0 in the kernels' terms, then the run's own initial state
-    q_b_n_true = quat_from_dcm(dcm_from_euler(*truth_d["euler"].T))
-    tr0 = {"q_s_n": truth_d["q_s_n"][:1], "v_n": truth_d["v_n"][:1],
-           "dlat": truth_d["lat"][:1] - ref[0], "dlon": truth_d["lon"][:1] - ref[1],
-           "h": truth_d["h"][:1]}
-    state = initial_state(earth, tr0, nav_cfg.initial_errors, ref)
     imu = _ImuReader(f, protect)
     if imu.n != n_steps + 1:
         raise DatasetFormatError(f"/imu has {imu.n} samples, the scenario {n_steps + 1}")
-    th0, dv0 = imu.rows(0, 1)
+    q_b_n_true = None
+    coarse, k0 = None, 0
+    if truth_d is not None:
+        q_b_n_true = quat_from_dcm(dcm_from_euler(*truth_d["euler"].T))
+    if opts.alignment == "none":
+        # truth at t = 0 in the kernels' terms, then the run's own initial state
+        tr0 = {"q_s_n": truth_d["q_s_n"][:1], "v_n": truth_d["v_n"][:1],
+               "dlat": truth_d["lat"][:1] - ref[0], "dlon": truth_d["lon"][:1] - ref[1],
+               "h": truth_d["h"][:1]}
+        state = initial_state(earth, tr0, nav_cfg.initial_errors, ref)
+    else:
+        # from the measurements alone: the filter starts at the end of the alignment
+        coarse, k0, state = alignment.start(sc, imu, streams, opts, earth, ref, turntable,
+                                           nsub, free)
+    th0, dv0 = imu.rows(k0, k0 + 1)
     prev = np.concatenate([th0[0], dv0[0]])
     hist = new_hist(state, th0[0], dv0[0])
 
@@ -390,7 +434,17 @@ def _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter, protect)
     fix_p = _point(state, ref, earth, np.zeros(3), np.eye(3))
     kf = KalmanFilter(dim_x=n, dim_z=1)
     kf.x = np.zeros((n, 1))
-    kf.P = _prior(sc, model, n, extra, streams, opts, fix_p)
+    S_g, S_a = _selector(n, BG, gyro_blocks), _selector(n, BA, accel_blocks)
+    if coarse is None:
+        kf.P = _prior(sc, model, n, extra, streams, opts, fix_p)
+    else:
+        # the coarse attitude's error is a linear function of the sensor errors (and the
+        # noise): the prior holds that correlation, phi = K x + w
+        P = _prior(sc, model, n, extra, streams, opts, fix_p, coarse)
+        kf.P = alignment.correlated_prior(P, alignment.phi_map(coarse, S_g, S_a), coarse.W)
+        if not free:
+            kf.P[5, :] = kf.P[:, 5] = kf.P[8, :] = kf.P[:, 8] = 0.0
+        coarse.sigma = np.sqrt(np.diag(kf.P)[0:3])
     Qc = np.zeros((n, n))
     eye = np.eye(n)
     Q = model.Q()
@@ -416,31 +470,39 @@ def _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter, protect)
     stops = np.unique(np.concatenate([np.arange(0, n_steps + 1, every),
                                       np.arange(0, n_steps + 1, step),
                                       *epoch_k.values(), [n_steps]]))
-    stops = stops[(stops > 0) & (stops <= n_steps)]
-    cursor = {s: 0 for s in aiding}
+    stops = stops[(stops > k0) & (stops <= n_steps)]
+    # epochs up to the start belong to the alignment
+    cursor = {s: int(np.searchsorted(epoch_k[s], k0, side="right")) for s in aiding}
     n_out = sc.n_out
     rows = np.empty((n_out, STATE_SIZE))
     sig = np.empty((n_out, n))
     est_g, est_a = np.zeros((n_out, 3)), np.zeros((n_out, 3))
     est_sensor = {name: np.zeros(n_out) for name in extra}
-    S_g, S_a = _selector(n, BG, gyro_blocks), _selector(n, BA, accel_blocks)
     var_g, var_a = np.empty((n_out, 3)), np.empty((n_out, 3))
     # the navigation states' covariance at each output row, for the NEES (648 bytes a row)
     P_nav = np.empty((n_out, 9, 9))
-    P_nav[0] = kf.P[:9, :9]
-    rows[0] = state
-    sig[0] = np.sqrt(np.diag(kf.P))
-    var_g[0], var_a[0] = np.diag(S_g @ kf.P @ S_g.T), np.diag(S_a @ kf.P @ S_a.T)
+    # the rows up to the start (the alignment's window) hold the start and its prior
+    j0 = slice(0, k0 // every + 1)
+    P_nav[j0] = kf.P[:9, :9]
+    rows[j0] = state
+    if k0:
+        # the body's start attitude over the window, the IMU turned by the table in it
+        t_w = np.arange(j0.stop) * every * dt
+        q_b_n0 = quat_multiply(state[0:4], quat_conj(turntable.q_s_b(np.array([k0 * dt]))[0]))
+        rows[j0, 0:4] = quat_multiply(np.broadcast_to(q_b_n0, (t_w.shape[0], 4)),
+                                      turntable.q_s_b(t_w))
+    sig[j0] = np.sqrt(np.diag(kf.P))
+    var_g[j0], var_a[j0] = np.diag(S_g @ kf.P @ S_g.T), np.diag(S_a @ kf.P @ S_a.T)
     for name, sl in sf_blocks.items():
-        var_sf[name][0] = np.diag(kf.P)[sl]
+        var_sf[name][j0] = np.diag(kf.P)[sl]
     updates = {s: 0 for s in aiding}
     # per stream: the scalar updates (t, nu, S, row of the epoch), the epochs' NIS
     innov = {s: ([], [], [], [], [], [], []) for s in aiding}
     out_buf = np.empty((1, STATE_SIZE))
     big_every = nsub * (1 << 40)          # the kernels write no rows: the state is read
-    k_prev = 0
+    k_prev = k0
     from tqdm import tqdm
-    bar = tqdm(total=n_steps, unit="sample", unit_scale=True, disable=not progress,
+    bar = tqdm(total=n_steps - k0, unit="sample", unit_scale=True, disable=not progress,
                desc="filter", leave=False)
     for k in stops:
         # 1. mechanize samples k_prev + 1 .. k with the bias estimates removed
@@ -546,7 +608,9 @@ def _run(f, sc, truth_d, aiding, streams, opts, progress, KalmanFilter, protect)
         k_prev = k
     bar.close()
     result = _result(sc, truth_d, q_b_n_true, rows, sig, P_nav, est_g, est_a, var_g, var_a,
-                     earth, ref, aiding, updates, model, extra, est_sensor, free)
+                     earth, ref, aiding, updates, model, extra, est_sensor, free, turntable)
+    if coarse is not None:
+        result.alignment = alignment.report(coarse, result, sc, opts, k0 // every)
     for name in sf_blocks:
         result.estimate[name] = est_sf[name]
         result.sigma[name] = np.sqrt(np.maximum(var_sf[name], 0.0))
@@ -627,41 +691,54 @@ def _feedback(state, hist, x, free):
 
 
 def _result(sc, truth_d, q_b_n_true, rows, sig, P_nav, est_g, est_a, var_g, var_a, earth,
-            ref, aiding, updates, model, extra, est_sensor, free):
-    """The ``FilterResult``: the solution against the dataset's truth, the sigmas, NEES."""
-    t = truth_d["t"]
-    q_s_b_true = quat_multiply(quat_conj(q_b_n_true), truth_d["q_s_n"])
-    truth = {"q_s_n": truth_d["q_s_n"], "v_n": truth_d["v_n"], "h": truth_d["h"],
-             "dlat": truth_d["lat"] - ref[0], "dlon": truth_d["lon"] - ref[1],
-             "q_b_n": q_b_n_true}
-    q_b_n = quat_multiply(rows[:, 0:4], quat_conj(q_s_b_true))
-    nav = {"q_s_n": rows[:, 0:4], "v_n": rows[:, 4:7], "h": rows[:, 9],
-           "dlat": rows[:, 7], "dlon": rows[:, 8], "q_b_n": q_b_n}
-    error = navigation_errors(truth, nav, earth, ref[0], ref[1])
+            ref, aiding, updates, model, extra, est_sensor, free, turntable):
+    """The ``FilterResult``: the solution against the dataset's truth (none without a
+    /truth: no error, no NEES; the body attitude then through the commanded table
+    angles), the sigmas, NEES."""
+    keep = np.arange(9) if free else np.array([0, 1, 2, 3, 4, 6, 7])
+    if truth_d is None:
+        t = np.arange(sc.n_out) * sc.output_every * sc.dt
+        alpha, beta = turntable.angles(t)
+        q_s_b = turntable.q_s_b(t)
+        table = {"turntable_angle": np.asarray(alpha, float) * np.ones_like(t),
+                 "turntable_angles": np.stack([alpha * np.ones_like(t),
+                                               beta * np.ones_like(t)], -1)}
+    else:
+        t = truth_d["t"]
+        q_s_b = quat_multiply(quat_conj(q_b_n_true), truth_d["q_s_n"])
+        table = {k: truth_d[k] for k in ("turntable_angle", "turntable_angles")}
+    q_b_n = quat_multiply(rows[:, 0:4], quat_conj(q_s_b))
     nav_out = {"lat": ref[0] + rows[:, 7], "lon": ref[1] + rows[:, 8], "h": rows[:, 9],
                "v_n": rows[:, 4:7], "q_s_n": rows[:, 0:4],
-               "euler": np.stack(euler_from_quat(q_b_n), -1),
-               "turntable_angle": truth_d["turntable_angle"],
-               "turntable_angles": truth_d["turntable_angles"]}
-    e = np.concatenate([error["phi"], error["dv"], error["dlat"][:, None],
-                        error["dlon"][:, None], error["dh"][:, None]], axis=1)
-    keep = np.arange(9) if free else np.array([0, 1, 2, 3, 4, 6, 7])
-    Pk = P_nav[:, keep][:, :, keep]
-    ek = e[:, keep]
-    nees = np.einsum("ni,ni->n", ek, np.linalg.solve(Pk, ek[:, :, None])[:, :, 0])
+               "euler": np.stack(euler_from_quat(q_b_n), -1), **table}
+    error, nees = {}, None
+    if truth_d is not None:
+        truth = {"q_s_n": truth_d["q_s_n"], "v_n": truth_d["v_n"], "h": truth_d["h"],
+                 "dlat": truth_d["lat"] - ref[0], "dlon": truth_d["lon"] - ref[1],
+                 "q_b_n": q_b_n_true}
+        nav = {"q_s_n": rows[:, 0:4], "v_n": rows[:, 4:7], "h": rows[:, 9],
+               "dlat": rows[:, 7], "dlon": rows[:, 8], "q_b_n": q_b_n}
+        error = navigation_errors(truth, nav, earth, ref[0], ref[1])
+        e = np.concatenate([error["phi"], error["dv"], error["dlat"][:, None],
+                            error["dlon"][:, None], error["dh"][:, None]], axis=1)
+        Pk = P_nav[:, keep][:, :, keep]
+        ek = e[:, keep]
+        nees = np.einsum("ni,ni->n", ek, np.linalg.solve(Pk, ek[:, :, None])[:, :, 0])
     sigma = {"phi": sig[:, 0:3], "dv": sig[:, 3:6], "dlat": sig[:, 6], "dlon": sig[:, 7],
              "dh": sig[:, 8], "gyro_bias": np.sqrt(np.maximum(var_g, 0.0)),
              "accel_bias": np.sqrt(np.maximum(var_a, 0.0))}
     # the position sigmas on /error's axes, through the same radii as its north and east
-    lat = truth_d["lat"]
+    at = nav_out if truth_d is None else truth_d
+    lat, h = at["lat"], at["h"]
     r_m, r_n = _earth.radii_array(earth, np.sin(lat))
-    sigma["north"] = sig[:, 6] * (r_m + truth_d["h"])
-    sigma["east"] = sig[:, 7] * (r_n + truth_d["h"]) * np.cos(lat)
+    sigma["north"] = sig[:, 6] * (r_m + h)
+    sigma["east"] = sig[:, 7] * (r_n + h) * np.cos(lat)
     sigma["up"] = sig[:, 8]
     names = model.names + tuple(extra)
     estimate = {"gyro_bias": est_g, "accel_bias": est_a, **est_sensor}
     for name, i in extra.items():
         sigma[name] = sig[:, i]
-    return FilterResult(sc, t, {k: v for k, v in truth_d.items() if k != "t"}, nav_out, error,
+    truth_out = {} if truth_d is None else {k: v for k, v in truth_d.items() if k != "t"}
+    return FilterResult(sc, t, truth_out, nav_out, error,
                         sigma, estimate, nees, keep.shape[0],
                         aiding, updates, names)
