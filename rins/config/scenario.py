@@ -22,7 +22,7 @@ import yaml
 from ..exceptions import ScenarioError, ScenarioFileError
 from ..io.trajectory_file import apply_log, held_log_reader, scenario_log
 from ..sensors.presets import preset_values
-from ..truth.schemes import DEFAULT_RATE, INDEXING_PRESETS
+from ..truth.schemes import DEFAULT_RATE, INDEXING_PRESETS, PRESET_AXES
 from .aiding import check_baro_samples, check_fixed_channel, read_aiding, read_baro_channel
 from .records import (Attitude, Earth, Imu, InitialErrors, Navigation, Output, Scenario,
                       SensorErrors, Site, TrajectoryConfig, TurntableConfig)
@@ -232,6 +232,12 @@ def _build(raw, source, read_log=None):
     if scheme == "reversing" and t_angle == 0:
         r.fail("turntable.angle", "a nonzero reversal angle such as '360 deg' for scheme "
                                   "reversing")
+    if scheme in PRESET_AXES and (turntable.axis, turntable.inner_axis) != PRESET_AXES[scheme]:
+        # the preset's moves are turns about the IMU's own axes on these gimbal axes only
+        want = PRESET_AXES[scheme]
+        key = "turntable.axis" if turntable.axis != want[0] else "turntable.inner_axis"
+        r.fail(key, f"axis: {want[0]} and inner_axis: {want[1]} for scheme {scheme} (its "
+                    "turns about the IMU's x, y and z need them)")
     moves_inner = scheme.startswith("dual_axis") or any(
         m.get("axis") == "inner" for m in moves)
     if turntable.axis == turntable.inner_axis and (moves_inner or

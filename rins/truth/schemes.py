@@ -419,6 +419,37 @@ DUAL_AXIS_16_PSINS = (("outer", 1), ("inner", -1), ("outer", -1), ("inner", -1),
                       ("outer", -1), ("inner", 1), ("outer", 1), ("inner", 1))
 
 
+# PSINS' 19-position systematic-calibration sequence (demos/test_system_calibration_19pos.m:
+# 18 turns of 90 deg about the IMU's own axes, y+ y+ y+ y- y- y- z+ x+ x+ x+ x- x- x- z+ z+
+# z- z- z-) on a gimbal with outer axis y (in b) and inner axis z: at beta = 0 an IMU-y turn
+# is an outer move, at beta = 90 deg an IMU-x turn is an outer move of the same sign
+# (Rz(90) Rx(d) = Ry(d) Rz(90)), and at alpha = 0 an IMU-z turn is an inner move
+CALIBRATION_19 = (("outer", 1), ("outer", 1), ("outer", 1), ("outer", -1), ("outer", -1),
+                  ("outer", -1), ("inner", 1), ("outer", 1), ("outer", 1), ("outer", 1),
+                  ("outer", -1), ("outer", -1), ("outer", -1), ("inner", 1), ("inner", 1),
+                  ("inner", -1), ("inner", -1), ("inner", -1))
+
+#: the gimbal axes (outer in b, inner in the outer gimbal) a preset's moves are written for
+PRESET_AXES = {"calibration_19": ("y", "z")}
+
+CALIBRATION_DWELL = 20.0                # s, PSINS' hold before and after each turn
+CALIBRATION_FIRST_DWELL = 70.0          # s, PSINS' hold before and after the first turn
+
+
+def _calibration_moves(rate, accel, dwell, first_dwell):
+    """The moves of ``calibration_19``: PSINS holds each position ``dwell`` before and after
+    its turn (``first_dwell`` around the first), so the holds between turns add up."""
+    holds = [first_dwell] + [first_dwell + dwell] + [2.0 * dwell] * 16 + [dwell]
+    moves = []
+    for k, (axis, sign) in enumerate(CALIBRATION_19):
+        if holds[k] > 0.0:
+            moves.append({"dwell": holds[k]})
+        moves.append(_rot(axis, sign * 0.5 * _PI, rate, accel))
+    if holds[-1] > 0.0:
+        moves.append({"dwell": holds[-1]})
+    return moves
+
+
 def _params(name, params, allowed):
     extra = set(params) - set(allowed)
     if extra:
@@ -461,7 +492,12 @@ def preset(name, **params):
     * ``dual_axis_16_psins``: the "improved-16" sequence of the PSINS toolbox on the
       gimbal (O+ I- O- I- I- O- I- O+ I+ O+ I+ O- O- I+ O+ I+, 180 deg each, a dwell
       after each): the same cancellation over a period, half the peak heading swing
-      of a z scale-factor error within it; rate, accel, dwell.
+      of a z scale-factor error within it; rate, accel, dwell;
+    * ``calibration_19``: PSINS' 19-position systematic-calibration sequence, 18 turns of
+      90 deg about the IMU's y, x and z axes (``CALIBRATION_19``) on a gimbal with outer
+      axis y and inner axis z (``PRESET_AXES``), each position held ``dwell`` (default
+      20 s) before and after its turn, the first ``first_dwell`` (default 70 s); rate,
+      accel, dwell, first_dwell.
 
     ``rate`` [rad/s] (default 10 deg/s), ``accel`` [rad/s^2] (default 10 deg/s^2),
     ``dwell`` [s], ``start_angle`` [rad] (outer angle at t = 0) apply where listed.
@@ -487,6 +523,13 @@ def preset(name, **params):
         p = _params(name, params, dict(base, dwell=DEFAULT_DWELL))
         seq = [("outer", a) for a in (FOUR_POSITION if name == "four_position"
                                       else EIGHT_POSITION)]
+    elif name == "calibration_19":
+        p = _params(name, params, dict(base, dwell=CALIBRATION_DWELL,
+                                       first_dwell=CALIBRATION_FIRST_DWELL))
+        if p["first_dwell"] < 0.0:
+            raise ValueError(f"first_dwell: got {p['first_dwell']!r}, expected a duration >= 0")
+        return Scheme(_calibration_moves(p["rate"], p["accel"], p["dwell"], p["first_dwell"]),
+                      (p["start_angle"], 0.0), name)
     elif name in ("dual_axis_16", "dual_axis_16_psins"):
         p = _params(name, params, dict(base, dwell=DEFAULT_DWELL))
         seq = [(ax, sg * _PI) for ax, sg in
@@ -499,6 +542,6 @@ def preset(name, **params):
 
 #: the presets that index the table through a sequence of moves (rate, accel, dwell apply)
 INDEXING_PRESETS = ("reversing", "four_position", "eight_position", "dual_axis_16",
-                    "dual_axis_16_psins")
+                    "dual_axis_16_psins", "calibration_19")
 #: every preset name; a custom sequence is the scheme 'moves'
 PRESETS = ("none", "continuous") + INDEXING_PRESETS

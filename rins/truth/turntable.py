@@ -16,7 +16,7 @@ import numpy as np
 from ..core.gimbal import (MT_CAX, MT_CRATE, MT_INNER, MT_NETA, MT_NETB, MT_P, MT_SIZE, MT_STA,
                            MT_STB, PR_COLS)
 from ..rotations import quat_multiply
-from .schemes import INDEXING_PRESETS, PRESETS, Scheme, _number, _unit_axis, preset, rotation_about
+from .schemes import INDEXING_PRESETS, PRESET_AXES, PRESETS, Scheme, _number, _unit_axis, preset, rotation_about
 
 
 def table_rates_s(u_out, u_in, beta, ad, bd, add=None, bdd=None):
@@ -314,6 +314,15 @@ def from_config(d):
             not np.allclose(_unit_axis(d["axis"], "axis"),
                             _unit_axis(d["outer_axis"], "outer_axis")):
         raise ValueError(f"axis: {d['axis']!r} disagrees with outer_axis {d['outer_axis']!r}")
+    if name in PRESET_AXES:
+        # the preset's moves are turns about the IMU's own axes on these gimbal axes only
+        want = PRESET_AXES[name]
+        got = (outer, d.get("inner_axis", "x"))
+        if not all(np.allclose(_unit_axis(g, f), _unit_axis(w, f)) for g, w, f in
+                   zip(got, want, ("axis", "inner_axis"))):
+            raise ValueError(f"turntable.axis, turntable.inner_axis: got {got[0]!r}, {got[1]!r} "
+                             f"for scheme {name}, expected axis {want[0]!r} and inner_axis "
+                             f"{want[1]!r} (its turns about the IMU's x, y and z)")
     seed = d.get("seed")
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int)):
         raise ValueError(f"seed: got {seed!r}, expected an integer")
