@@ -94,7 +94,8 @@ def check_scope(sc):
         refuse("aiding", "set", "no aiding block")
     for name in ("gyro", "accel"):
         s = getattr(sc.imu, name)
-        for key in ("scale_factor_asymmetry", "g_sensitivity", "quantization"):
+        for key in ("scale_factor_asymmetry", "g_sensitivity", "quantization", "quadratic",
+                    "inner_lever_arm"):
             if np.asarray(getattr(s, key)).any():
                 refuse(f"imu.{name}.{key}", "set", "0")
     # the largest rotation of a sample: the table and the Earth rate, with room for the

@@ -186,7 +186,8 @@ def judgeable_reasons(sc):
                                  ("turntable.axis_misalignment", tt.axis_misalignment),
                                  ("turntable.lever_arm", tt.lever_arm)) if np.any(v)]
     unmodelled += [f"imu.{s}.{k}" for s in ("gyro", "accel")
-                   for k in ("g_sensitivity", "scale_factor_asymmetry")
+                   for k in ("g_sensitivity", "scale_factor_asymmetry", "quadratic",
+                             "inner_lever_arm")
                    if np.any(getattr(getattr(sc.imu, s), k, 0.0))]
     if unmodelled:
         reasons.append(f"the linear theory does not model {', '.join(unmodelled)} (set "

@@ -168,7 +168,10 @@ class SensorErrors(_Record):
     bias_random_walk (3,) [rad/s/sqrt(s), m/s^2/sqrt(s)]; turn_on_bias (3,) 1-sigma run-to-run
     bias [rad/s, m/s^2]; quantization (3,) LSB of the increments [rad, m/s];
     scale_factor_asymmetry (3,) [-] (positive minus negative input scale factor);
-    g_sensitivity (3, 3) [rad/s per m/s^2] (gyros only; zero for accelerometers).
+    g_sensitivity (3, 3) [rad/s per m/s^2] (gyros only; zero for accelerometers);
+    quadratic (3,) [s^2/m] (accelerometers only: y += quadratic f^2, the g^2 term);
+    inner_lever_arm (3, 3) [m] (accelerometers only: row i the offset of accelerometer i
+    from the IMU centre, s frame; it senses [f + omega x (omega x r_i) + omega' x r_i]_i).
     """
     bias: np.ndarray
     scale_factor: np.ndarray
@@ -182,13 +185,16 @@ class SensorErrors(_Record):
     quantization: np.ndarray = field(default_factory=lambda: _frozen_array([0.0] * 3))
     scale_factor_asymmetry: np.ndarray = field(default_factory=lambda: _frozen_array([0.0] * 3))
     g_sensitivity: np.ndarray = field(default_factory=lambda: _frozen_array(np.zeros((3, 3))))
+    quadratic: np.ndarray = field(default_factory=lambda: _frozen_array([0.0] * 3))
+    inner_lever_arm: np.ndarray = field(default_factory=lambda: _frozen_array(np.zeros((3, 3))))
 
     @property
     def stochastic(self):
         """Names of the terms set beyond Eq. (10)'s bias, scale factor, misalignment and
         white noise (what the linear theory does not model)."""
         return [k for k in ("bias_instability", "bias_random_walk", "turn_on_bias",
-                            "quantization", "scale_factor_asymmetry", "g_sensitivity")
+                            "quantization", "scale_factor_asymmetry", "g_sensitivity",
+                            "quadratic", "inner_lever_arm")
                 if np.asarray(getattr(self, k)).any()]
 
 

@@ -370,6 +370,9 @@ def _read_imu(r):
         terms["scale_factor_asymmetry"] = r(k + "scale_factor_asymmetry")
         if sensor == "gyro":
             terms["g_sensitivity"] = r(k + "g_sensitivity")
+        else:
+            terms["quadratic"] = r(k + "quadratic")
+            terms["inner_lever_arm"] = r(k + "inner_lever_arm")
         sensors[sensor] = SensorErrors(bias, scale_factor, misalignment, density, **terms)
     return Imu(sensors["gyro"], sensors["accel"], preset)
 

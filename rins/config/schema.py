@@ -49,6 +49,10 @@ def _sensor(bias, noise_key, noise_default, rw, quantum, gyro):
             "scale_factor_asymmetry": _vec("dimensionless", "0 ppm")}
     if gyro:
         keys["g_sensitivity"] = Leaf("g_sensitivity", "0 deg/h/g", "diag_or_matrix")
+    else:
+        # what a systematic calibration estimates (docs/sensors.md, docs/calibration.md)
+        keys["quadratic"] = _vec("accel_quadratic", "0 ug/g^2")
+        keys["inner_lever_arm"] = Leaf("length", "0 m", "diag_or_matrix")
     return keys
 
 

@@ -54,6 +54,8 @@ KINDS = {
     "length_rw": ("meter / second ** 0.5", "a random walk of a length",
                   "'0.5 m/sqrt(h)'"),
     "g_sensitivity": ("radian * second / meter", "a g-sensitivity", "'1 deg/h/g'"),
+    # an accelerometer's quadratic (g^2) coefficient: output acceleration per input squared
+    "accel_quadratic": ("second ** 2 / meter", "a quadratic coefficient", "'10 ug/g^2'"),
 }
 
 # a leading number, including nan/inf so that they get their own message

@@ -236,3 +236,54 @@ def apply_stochastic(dtheta, dv, P, S, G, rng, flags, out_dtheta, out_dv):
         _white(out_dtheta, out_dv, P, rng, flags[2:4])
     if flags[8]:
         _quantize(out_dtheta, out_dv, P, S)
+
+
+@njit(cache=True, nogil=True)
+def accel_calibration_terms(dtheta, dv, dt, K2, R, w_prev, out_dv):
+    """The accelerometer terms a systematic calibration estimates, added to ``out_dv``
+    [m/s] per sample (between ``apply_errors`` and ``apply_stochastic``, so that they are
+    quantized with the rest):
+
+    * the quadratic (g^2) term K2[j] f_j^2, integrated over the sample as
+      K2[j] dv_j^2 / dt (exact for a specific force constant within the sample);
+    * the inner lever arms: accelerometer j sits at R[j] (m, s frame) from the IMU
+      centre and senses [omega x (omega x r_j) + omega' x r_j]_j, omega = omega_is^s.
+      Over sample k, omega is the sample's mean rate w_k = dtheta_k/dt [rad/s] and the
+      integral of omega' is w_k - w_{k-1}: a sum over any span telescopes to the change
+      of the rate, as the integral of omega' does (half a sample late within it).
+
+    K2 (3,) [s^2/m]; R (3, 3) [m], row j accelerometer j; w_prev (4,): the previous
+    sample's w (0:3) and 1.0 in 3 once there is one (the state across chunks; the first
+    sample takes its own rate as the previous one)."""
+    quad = K2[0] != 0.0 or K2[1] != 0.0 or K2[2] != 0.0
+    lever = False
+    for j in range(3):
+        for c in range(3):
+            if R[j, c] != 0.0:
+                lever = True
+    inv = 1.0 / dt
+    for i in range(dtheta.shape[0]):
+        if quad:
+            for j in range(3):
+                out_dv[i, j] += K2[j] * dv[i, j] * dv[i, j] * inv
+        if lever:
+            w0 = dtheta[i, 0] * inv
+            w1 = dtheta[i, 1] * inv
+            w2 = dtheta[i, 2] * inv
+            if w_prev[3] == 0.0:
+                w_prev[0], w_prev[1], w_prev[2], w_prev[3] = w0, w1, w2, 1.0
+            d0 = w0 - w_prev[0]
+            d1 = w1 - w_prev[1]
+            d2 = w2 - w_prev[2]
+            ww = w0 * w0 + w1 * w1 + w2 * w2
+            for j in range(3):
+                r0, r1, r2 = R[j, 0], R[j, 1], R[j, 2]
+                wr = w0 * r0 + w1 * r1 + w2 * r2
+                # omega x (omega x r) = omega (omega . r) - |omega|^2 r; (d omega) x r
+                if j == 0:
+                    out_dv[i, 0] += (w0 * wr - ww * r0) * dt + (d1 * r2 - d2 * r1)
+                elif j == 1:
+                    out_dv[i, 1] += (w1 * wr - ww * r1) * dt + (d2 * r0 - d0 * r2)
+                else:
+                    out_dv[i, 2] += (w2 * wr - ww * r2) * dt + (d0 * r1 - d1 * r0)
+            w_prev[0], w_prev[1], w_prev[2] = w0, w1, w2

@@ -5,7 +5,9 @@ Per triad (docs/sensors.md has every equation, its discrete form and its Allan l
     dtheta_meas = Q[ (I + dK + dG) dtheta + (A/2) |dtheta| + G_g dv + (eps + b_on) dt
                      + int (b_GM + b_RW) dt + white ]
 
-(accelerometers alike with dv, nabla, no G_g), Q the quantizer with carried residual.
+(accelerometers alike with dv, nabla, no G_g, and with the quadratic term K2 dv^2/dt and
+the inner lever arms' terms of ``accel_calibration_terms``), Q the quantizer with carried
+residual.
 The deterministic part is ``rins.core.sensors.apply_errors`` (unchanged from Eq. (10)),
 the rest ``apply_stochastic``.
 
@@ -126,8 +128,16 @@ class SensorModel:
             bool(self.G.any()), white[0], white[1], n_gm[0], n_gm[1], rw[0], rw[1],
             bool(self.P[:, K.P_QUANT].any())], dtype=np.int64)
         self.stochastic = bool(self.flags.any())
+        # the accelerometers' quadratic term and inner lever arms (core.sensors.
+        # accel_calibration_terms), with the previous sample's rate as their state
+        self.K2 = np.array(getattr(a, "quadratic", np.zeros(3)), dtype=float)
+        self.R_acc = np.ascontiguousarray(getattr(a, "inner_lever_arm", np.zeros((3, 3))),
+                                          dtype=float)
+        self.w_prev = np.zeros(4)
+        self.calibration_terms = bool(self.K2.any() or self.R_acc.any())
         self.is_ideal = (np.array_equal(self.K_g, np.eye(3)) and np.array_equal(self.K_a, np.eye(3))
-                         and not self.eps.any() and not self.nabla.any() and not self.stochastic)
+                         and not self.eps.any() and not self.nabla.any() and not self.stochastic
+                         and not self.calibration_terms)
 
     def corrupt(self, dtheta, dv, out_dtheta, out_dv):
         """Write the measured increments of the true (n, 3) ``dtheta``, ``dv`` into the
@@ -138,6 +148,9 @@ class SensorModel:
             return
         K.apply_errors(dtheta, dv, self.dt, self.K_g, self.eps, self.K_a, self.nabla,
                        out_dtheta, out_dv)
+        if self.calibration_terms:
+            K.accel_calibration_terms(dtheta, dv, self.dt, self.K2, self.R_acc, self.w_prev,
+                                      out_dv)
         if self.stochastic:
             K.apply_stochastic(dtheta, dv, self.P, self.S, self.G, self.rng, self.flags,
                                out_dtheta, out_dv)

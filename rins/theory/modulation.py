@@ -20,6 +20,8 @@ counter-clockwise seen from above, omega_c = 0: fixed table at alpha0).
   ``Mbar = <Rz M Rz^T> = [[a,-b,0],[b,a,0],[0,0,M33]]``, a = (M11+M22)/2, b = (M21-M12)/2;
   any periodic scheme of ``rins.truth.turntable``: :func:`mechanism_period_average`.
 * Eq. (11) :func:`eq11` and Eq. (12) :func:`eq12` as printed (both exact).
+* :func:`accel_calibration_error_s`, :func:`accel_calibration_period_average`: the
+  accelerometer quadratic term and inner lever arms, and what a rotation makes of them.
 * :func:`modulation_dlam_offset`: the constant longitude error [rad] left by the start-up
   transient of the zero-mean modulated part (not in the paper).
 """
@@ -309,3 +311,42 @@ def modulation_dlam_offset(lat, R, g, C_b_n, omega_c, alpha0=0.0, eps_s=None,
             P = np.linalg.solve(jw * np.eye(6) - F, Ukk)
             tot += np.linalg.solve(F, P)[0] - P[0] / jw
     return float(np.real(tot) / (R * np.cos(lat)))
+
+
+def accel_calibration_error_s(f_s, omega_s, omegadot_s, K2=None, R=None):
+    """The accelerometer terms a systematic calibration estimates, at a point, in s
+    [m/s^2]: ``K2_i f_i^2 + [omega x (omega x r_i) + omega' x r_i]_i`` for accelerometer
+    i at r_i = R[i] [m] from the IMU centre; f_s [m/s^2], omega_s = omega_is^s [rad/s],
+    omegadot_s [rad/s^2] (3,) or (N, 3); K2 (3,) [s^2/m]."""
+    f = np.asarray(f_s, dtype=float)
+    w = np.broadcast_to(np.asarray(omega_s, dtype=float), f.shape)
+    wd = np.broadcast_to(np.asarray(omegadot_s, dtype=float), f.shape)
+    out = _vec3(K2) * f * f
+    R = np.zeros((3, 3)) if R is None else np.asarray(R, dtype=float)
+    for i in range(3):
+        a = np.cross(w, np.cross(w, R[i])) + np.cross(wd, R[i])
+        out[..., i] = out[..., i] + a[..., i]
+    return out
+
+
+def accel_calibration_period_average(C_b_n, omega_c, K2=None, R=None, g=9.80665, alpha0=0.0,
+                                     method="closed"):
+    """What a continuous rotation about the IMU z axis (static base, Earth rate left out of
+    the lever-arm term) makes of the quadratic term and the inner lever arms: the period
+    average of their error in n [m/s^2].
+
+    Closed form: f^s = Rz(-alpha) f^b, so K2_x f_x^2 and K2_y f_y^2, turned back by
+    Rz(alpha), hold only odd harmonics of alpha and average out; the centripetal terms
+    -omega_c^2 r_xx, -omega_c^2 r_yy are constant in s and average out the same way; what
+    stays is the z term along the rotation axis, ``<d f^n> = C_b^n e_z K2_z f_z^2`` with
+    f_z = (C_n^b [0, 0, g])_z. ``method="quad"``: the average of
+    :func:`accel_calibration_error_s` turned into n, over 64 points of a period."""
+    C_b_n = np.asarray(C_b_n, dtype=float)
+    f_b = C_b_n.T @ np.array([0.0, 0.0, g])
+    if method == "quad":
+        alpha = alpha0 + 2.0 * np.pi * np.arange(64) / 64.0
+        C = Rz(alpha)                                        # C_s^b (N, 3, 3)
+        f_s = np.einsum("nji,j->ni", C, f_b)
+        e = accel_calibration_error_s(f_s, [0.0, 0.0, omega_c], [0.0, 0.0, 0.0], K2, R)
+        return C_b_n @ np.einsum("nij,nj->i", C, e) / len(alpha)
+    return C_b_n @ np.array([0.0, 0.0, _vec3(K2)[2] * f_b[2] ** 2])

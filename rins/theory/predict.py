@@ -96,7 +96,7 @@ def unmodelled_inputs(sc):
     for s in ("gyro", "accel"):
         block = getattr(sc.imu, s)
         for k in ("bias_instability", "bias_random_walk", "turn_on_bias", "quantization",
-                  "g_sensitivity", "scale_factor_asymmetry"):
+                  "g_sensitivity", "scale_factor_asymmetry", "quadratic", "inner_lever_arm"):
             keys.append((f"imu.{s}.{k}", getattr(block, k, 0.0)))
     out = [k for k, v in keys if np.any(np.asarray(v, dtype=float) != 0.0)]
     if nav.vertical != "fixed":

@@ -45,6 +45,9 @@ the tilt of the inner axis from its nominal direction (axis non-orthogonality)
 and the lever arm of the IMU from the rotation centre.
 
 Units are SI throughout: s, rad, rad/s, rad/s^2, m, m/s^2.
+
+One module of about 550 lines: the move model and every preset's sequence are read
+together (each preset is checked against the profile code above it).
 """
 
 
