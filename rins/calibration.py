@@ -31,6 +31,9 @@ The position is held at the site and the velocity integrated without the Corioli
 of the velocity error, so the error model above is the mechanization's linearisation
 exactly (no Schuler loop to model: the position is known). SI units throughout; the
 datasheet units only in ``GROUPS`` for the tables.
+
+One module of about 560 lines: the record, the filter and the table, CAL.yaml and JSON
+outputs share the parameter list (``GROUPS``) and are read together.
 """
 import math
 from dataclasses import dataclass, field
@@ -46,6 +49,9 @@ VELOCITY_NOISE = 1e-3   # m/s: 1-sigma of a velocity measurement (the mechanizat
 #                         own roundings and sculling, far below the VRW's random walk)
 PHI_PRIOR = 60.0 * ARCSEC_RAD   # rad: the encoders' attitude at t = 0, the frame's tie
 DV_PRIOR = 1e-3                  # m/s
+# rad: the largest table turn in a sample; the velocity's rotation compensation (dv +
+# dtheta x dv / 2) leaves (dtheta^2 / 6) g during turns, 5 ug at 0.1 deg (10 deg/s, 100 Hz)
+MAX_SAMPLE_TURN = math.radians(0.2)
 OBSERVABLE_RATIO = 0.5   # sigma / prior below which --observability says observable
 UNOBSERVABLE_RATIO = 0.9  # at or above: the sequence leaves the parameter at its prior
 
@@ -353,12 +359,25 @@ def calibrate(record, groups=BASE_STATES, observability_only=False, truth=None,
         if progress is not None:
             progress(c1, nb * m)
     sigma = np.sqrt(np.maximum(np.diag(P)[TH], 0.0))
-    return Calibration([nm for nm, _, _ in names], tuple(groups),
+    # the bias at the run's end: the constant part and the bias instability's states,
+    # what the navigation that follows removes (``now``: SI estimate and 1-sigma)
+    now = {}
+    for t, triad in enumerate(("gyro", "accel")):
+        for j, ax in enumerate(AXES):
+            name = f"{triad}.bias.{ax}"
+            if name in [nm for nm, _, _ in names]:
+                e = np.zeros(N)
+                e[6 + ngm + [nm for nm, _, _ in names].index(name)] = 1.0
+                e[6:6 + ngm][gm == 3 * t + j] = 1.0
+                now[name] = (float(e @ x), float(np.sqrt(max(e @ P @ e, 0.0))))
+    cal = Calibration([nm for nm, _, _ in names], tuple(groups),
                        [GROUPS[g][2] for _, g, _ in names],
                        np.array([GROUPS[g][3] for _, g, _ in names]),
                        np.full(p, np.nan) if observability_only else x[TH], sigma, prior,
                        truth, nb * m, nb * m * dt, record.scheme,
                        math.sqrt(ss2 / max(nb, 1) / 3.0))
+    cal.extra["bias_now"] = now
+    return cal
 
 
 # ------------------------------------------------------------------ the record
@@ -398,6 +417,13 @@ def check_sequence(sc, path, groups):
     if np.any(tt.lever_arm):
         raise CalibrationError(f"dataset '{path}': turntable.lever_arm is set; expected 0 (the "
                                "IMU centre on the table's axes)")
+    if tt.rate * sc.dt > MAX_SAMPLE_TURN:
+        raise CalibrationError(
+            f"dataset '{path}': the table turns {math.degrees(tt.rate * sc.dt):.3g} deg a "
+            f"sample (turntable.rate / imu_rate); expected at most "
+            f"{math.degrees(MAX_SAMPLE_TURN):.3g} deg, which the estimator's first-order "
+            "rotation compensation of dv keeps below a few ug (a higher imu_rate or a "
+            "lower rate)")
     period = from_config(tt.config()).scheme.period
     if sc.duration < period:
         raise CalibrationError(
@@ -455,6 +481,14 @@ def format_table(cal):
         z = "" if r["z"] is None else f"{r['z']:8.2f}"
         lines.append(f"{r['name']:34s} {r['unit']:>8s} {r['estimate']:12.5g} "
                      f"{r['sigma']:11.3g} {tr:>12s} {z:>8s}")
+    now = cal.extra.get("bias_now", {})
+    if now:
+        lines.append("biases at the run's end (constant part and bias instability, as "
+                     "CAL.yaml holds them):")
+        for n, (e, sg) in now.items():
+            s = cal.scale[cal.names.index(n)]
+            lines.append(f"  {n:32s} {cal.units[cal.names.index(n)]:>8s} {e / s:12.5g} "
+                         f"{sg / s:11.3g}")
     return "\n".join(lines)
 
 
@@ -487,10 +521,13 @@ def as_json(cal):
 
 def cal_yaml(cal, source=""):
     """CAL.yaml: an ``imu:`` block of scenario keys in their datasheet units holding the
-    estimates (the misalignments of the triads as 6-lists [xy, xz, yx, yz, zx, zy]; the
+    estimates (the biases as they stand at the run's end: the constant part with the bias
+    instability's states; the misalignments of the triads as 6-lists [xy, xz, yx, yz, zx, zy]; the
     upper accelerometer ones zero by the frame's definition; the inner lever arms as the
     diagonal)."""
     est = {n: e / s for n, e, s in zip(cal.names, cal.estimate, cal.scale)}
+    for n, (e, _) in cal.extra.get("bias_now", {}).items():
+        est[n] = e / cal.scale[cal.names.index(n)]
     blocks = {"gyro": [], "accel": []}
     for g in cal.groups:
         triad, key = g.split(".", 1)
@@ -516,3 +553,9 @@ def cal_yaml(cal, source=""):
             out.append(f"  {triad}:")
             out += [f"    {key}: {q(vals, unit)}" for key, vals, unit in blocks[triad]]
     return "\n".join(out) + "\n"
+
+
+def state_count(imu, groups):
+    """The filter's states for ``groups`` and a scenario's ``imu`` block: phi, dv, the
+    bias-instability components, the parameters."""
+    return 6 + len(_bias_processes(imu)[0]) + len(parameter_names(groups))

@@ -155,6 +155,11 @@ def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, rea
     nav_cfg = sc.navigation
     nsub = nav_cfg.samples
     compensate = nav_cfg.lever_arm_compensation
+    # navigation.compensation: the calibrated errors the navigation computer removes
+    calibrated = None
+    if nav_cfg.compensation is not None:
+        from .calibration_compensation import Compensation
+        calibrated = Compensation(nav_cfg.compensation, dt)
 
     truth0 = truth.states(np.zeros(1))
     state = initial_state(earth, truth0, sc.navigation.initial_errors, ref)
@@ -171,6 +176,8 @@ def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, rea
     lever0 = truth.lever_arm_increments(0, 1) if compensate else None
     if lever0 is not None:
         mdv -= lever0
+    if calibrated is not None:
+        calibrated.apply(mth, mdv)
     if imu_sink is not None:        # as every later sample: after the compensation
         imu_sink(0, th, dv, mth, mdv)
     nav = Navigator(sc, earth, ref, state, mth[0].copy(), mdv[0].copy(), baro)
@@ -188,6 +195,8 @@ def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, rea
                 # the navigation computer removes the table-motion acceleration it
                 # knows from the lever arm and the commanded table motion
                 mdv -= lever
+        if calibrated is not None:
+            calibrated.apply(mth, mdv)
 
     def output(slot):
         """A navigated chunk: its increments to the IMU sink, its rows to the post."""

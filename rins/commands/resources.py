@@ -269,3 +269,19 @@ def parse_bytes(text, option):
     scale = {"B": 1, "KB": 1e3, "MB": 1e6, "GB": 1e9, "TB": 1e12,
              "KiB": 2**10, "MiB": 2**20, "GiB": 2**30, "TiB": 2**40}[unit]
     return value * scale
+
+
+# rins calibrate: the increments and attitude held whole, the Jacobians of one chunk; its
+# time per sample and per state squared measured by tools.calibration_checks (speed)
+CALIBRATE_SAMPLE_BYTES = 3 * 48 + 32            # dtheta, dv (read, copied), q_s_i
+CALIBRATE_CHUNK_BYTES = 6 * 16384 * 3 * 8       # per parameter: Jg, Ja and their products
+CALIBRATE_SECONDS_PER_SAMPLE_STATE2 = 4.5e-9     # s per sample per (state count)^2
+
+
+def estimate_calibrate(sc, n_params, n_states):
+    """``rins calibrate`` of a dataset of scenario ``sc`` estimating ``n_params``
+    parameters with ``n_states`` filter states in all."""
+    n = sc.n_steps + 1
+    memory = BASE_MEMORY + n * CALIBRATE_SAMPLE_BYTES + n_params * CALIBRATE_CHUNK_BYTES
+    seconds = 1.0 + n * n_states ** 2 * CALIBRATE_SECONDS_PER_SAMPLE_STATE2
+    return Estimate(memory, 4096.0, 0, seconds)

@@ -223,7 +223,9 @@ class Navigation(_Record):
     sculling, N = samples); midpoint: Earth/transport rates at mid-update;
     lever_arm_compensation: remove the turntable lever-arm acceleration; vertical 'baro':
     the channel damped by the baro stream (``rins.nav.baro``) with time constant
-    baro_time_constant [s]."""
+    baro_time_constant [s]; compensation: the ``Imu`` of ``navigation.compensation`` (a
+    CAL.yaml of ``rins calibrate``) whose errors the navigation computer removes from the
+    increments (``rins.calibration_compensation``), or None."""
     vertical: str
     initial_errors: InitialErrors
     algorithm: str = "previous_sample"
@@ -231,6 +233,7 @@ class Navigation(_Record):
     midpoint: bool = False
     lever_arm_compensation: bool = True
     baro_time_constant: float = 100.0
+    compensation: object = None     # an Imu: the CAL.yaml's estimates the navigation removes
 
 
 @dataclass(frozen=True, eq=False)

@@ -9,17 +9,19 @@ defaults, is ``SCHEMA`` below and docs/scenario.md.
 in, written as the user wrote them, with units) dumped as YAML: it is stored with the
 results, and ``parse_scenario(sc.text) == sc``.
 
-One module of some 530 lines on purpose: the reader, the overrides and the checks that
+One module of some 590 lines on purpose: the reader, the overrides and the checks that
 span several sections (the turntable against the IMU rate, the trajectory against the
 site, the aiding against the navigation) all go through one reader state, which records
-the effective text as it checks.
+the effective text as it checks (and reads the CAL.yaml of navigation.compensation with
+the same reader).
 """
 import copy
 import math
+from pathlib import Path
 
 import yaml
 
-from ..exceptions import ScenarioError, ScenarioFileError
+from ..exceptions import ScenarioError, ScenarioFileError, short_repr
 from ..io.trajectory_file import apply_log, held_log_reader, scenario_log
 from ..sensors.presets import preset_values
 from ..truth.schemes import DEFAULT_RATE, INDEXING_PRESETS, PRESET_AXES
@@ -328,7 +330,7 @@ def _build(raw, source, read_log=None):
     _check_rates(r, 1.0 / imu_rate, scheme, trajectory, sensors)
     check_baro_samples(r, vertical, aiding, imu_rate, n_sub)
     navigation = Navigation(vertical, initial, algorithm, n_sub, midpoint, lever_comp,
-                            baro_tau)
+                            baro_tau, _read_compensation(r, source))
     return Scenario(name, duration, imu_rate, Earth(model, radius, gravity), site, attitude,
                     turntable, trajectory, imu, navigation, output, seed, aiding=aiding,
                     sweep=sweep, text=text, source=source)
@@ -375,6 +377,49 @@ def _read_imu(r):
             terms["inner_lever_arm"] = r(k + "inner_lever_arm")
         sensors[sensor] = SensorErrors(bias, scale_factor, misalignment, density, **terms)
     return Imu(sensors["gyro"], sensors["accel"], preset)
+
+
+#: the keys of a triad a CAL.yaml may hold (what rins calibrate estimates)
+CALIBRATED_KEYS = ("bias", "scale_factor", "misalignment", "scale_factor_asymmetry",
+                   "g_sensitivity", "quadratic", "inner_lever_arm")
+
+
+def _read_compensation(r, source):
+    """The ``Imu`` of ``navigation.compensation`` (a CAL.yaml of ``rins calibrate``: one
+    ``imu:`` block of calibrated keys, a path relative to the scenario's folder), or None;
+    one ScenarioError naming the key and the file for anything else."""
+    key = "navigation.compensation"
+    if not r.has(key):
+        return None
+    name = r(key)
+    path = Path(name)
+    if not path.is_absolute() and source != "<string>":
+        path = Path(source).parent / path
+
+    def bad(what):
+        raise ScenarioError(key, name, f"a CAL.yaml written by rins calibrate ({what})")
+    try:
+        if path.stat().st_size > MAX_FILE_BYTES:
+            bad("this file is too large")
+        raw = yaml.safe_load(path.read_text())
+    except OSError as e:
+        bad(e.strerror or str(e))
+    except (yaml.YAMLError, UnicodeDecodeError, ValueError):
+        bad("not valid YAML")
+    if not isinstance(raw, dict) or set(raw) != {"imu"} or not isinstance(raw["imu"], dict) \
+            or not raw["imu"] or set(raw["imu"]) - {"gyro", "accel"}:
+        bad("one 'imu:' block of gyro and accel")
+    for triad, block in raw["imu"].items():
+        extra = sorted(set(block) - set(CALIBRATED_KEYS)) if isinstance(block, dict) else [""]
+        if extra:
+            bad(f"imu.{triad}.{extra[0]}: not a calibrated term of this IMU's layout; "
+                f"expected {', '.join(CALIBRATED_KEYS)}")
+    try:
+        _check_keys({"imu": raw["imu"]}, SCHEMA)
+        imu = _read_imu(_Reader({"imu": raw["imu"]}))
+    except ScenarioError as e:
+        bad(f"{e.key}: got {short_repr(e.value)}, expected {e.expected}")
+    return imu
 
 
 # ---------------------------------------------------------------- public API

@@ -108,6 +108,8 @@ SCHEMA = {
                    "samples": Leaf("count", "auto"),
                    "midpoint": Leaf("bool_auto", "auto"),
                    "lever_arm_compensation": Leaf("bool", True),
+                   "compensation": Leaf("calibration_file", note=" (a CAL.yaml written by "
+                                                                 "rins calibrate)"),
                    "initial_errors": {"attitude": _vec("angle", "0 arcsec", "E, N, U"),
                                       "velocity": _vec("velocity", "0 m/s", "E, N, U"),
                                       "position": _vec("length", "0 m", "E, N, U")}},
@@ -171,6 +173,8 @@ def _expected(leaf):
         return f"one of: {', '.join(leaf.kind)}{leaf.note}"
     text = {"name": "a non-empty string", "bool": "true or false",
             "path": "a file path (CSV or HDF5 log, docs/motion.md)",
+            "calibration_file": "a file path (a CAL.yaml of rins calibrate, "
+                                "docs/calibration.md)",
             "seed": "an integer >= 0 (below 2**63)", "count": "an integer from 1 to 4 or auto",
             "bool_auto": "true, false or auto",
             "moves": "a list of moves {axis: outer|inner, angle, rate, accel} or {dwell}",
@@ -197,7 +201,7 @@ def _convert(leaf, value, key):
         if not isinstance(value, str) or value not in kind:
             raise ScenarioError(key, value, _expected(leaf))
         return value
-    if kind in ("name", "path"):
+    if kind in ("name", "path", "calibration_file"):
         if not isinstance(value, str) or not value.strip():
             raise ScenarioError(key, value, _expected(leaf))
         if any(ord(c) < 32 or ord(c) == 127 for c in value):
