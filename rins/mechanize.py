@@ -148,6 +148,15 @@ def _navigate(sc, truth, earth, state, source, sample0, sink, chunk_size=DEFAULT
     m = max(nsub, min(int(chunk_size), n_steps))
     m -= m % nsub
     th0, dv0 = sample0
+    calibrated = None
+    if nav.compensation is not None:
+        # navigation.compensation: the CAL.yaml's errors removed before mechanizing
+        from .calibration_compensation import Compensation
+        calibrated = Compensation(nav.compensation, sc.dt)
+        t0 = np.array(th0, dtype=float).reshape(1, 3)
+        d0 = np.array(dv0, dtype=float).reshape(1, 3)
+        calibrated.apply(t0, d0)
+        th0, dv0 = t0[0], d0[0]
     feed = BaroFeed(sc, truth, earth) if nav.vertical == "baro" else None
     navigator = Navigator(sc, earth, ref, state, th0, dv0, feed)
     out = np.empty((m // every + 1, STATE_SIZE))
@@ -160,6 +169,9 @@ def _navigate(sc, truth, earth, state, source, sample0, sink, chunk_size=DEFAULT
     while k <= n_steps:
         c = min(m, n_steps - k + 1)
         th, dv = source(k, c)
+        if calibrated is not None:
+            th, dv = np.array(th, dtype=float), np.array(dv, dtype=float)
+            calibrated.apply(th, dv)
         post.add(out[:navigator.run(th, dv, k, out)])
         k += c
         bar.update(c)
