@@ -311,6 +311,7 @@ def _build(raw, source, read_log=None):
         r.fail("duration", f"a whole number of output intervals of 1/output.rate "
                            f"(got {intervals:.6g} intervals)")
 
+    compensation = _read_compensation(r, source)     # its block goes into the text
     # the earth section is only recorded as read, so wgs84 keeps no radius/gravity
     text = yaml.safe_dump(r.effective, sort_keys=False, default_flow_style=None,
                           allow_unicode=True, width=100)
@@ -330,7 +331,7 @@ def _build(raw, source, read_log=None):
     _check_rates(r, 1.0 / imu_rate, scheme, trajectory, sensors)
     check_baro_samples(r, vertical, aiding, imu_rate, n_sub)
     navigation = Navigation(vertical, initial, algorithm, n_sub, midpoint, lever_comp,
-                            baro_tau, _read_compensation(r, source))
+                            baro_tau, compensation)
     return Scenario(name, duration, imu_rate, Earth(model, radius, gravity), site, attitude,
                     turntable, trajectory, imu, navigation, output, seed, aiding=aiding,
                     sweep=sweep, text=text, source=source)
@@ -386,26 +387,34 @@ CALIBRATED_KEYS = ("bias", "scale_factor", "misalignment", "scale_factor_asymmet
 
 def _read_compensation(r, source):
     """The ``Imu`` of ``navigation.compensation`` (a CAL.yaml of ``rins calibrate``: one
-    ``imu:`` block of calibrated keys, a path relative to the scenario's folder), or None;
-    one ScenarioError naming the key and the file for anything else."""
+    ``imu:`` block of calibrated keys; a path relative to the scenario's folder, or the
+    block itself), or None; one ScenarioError naming the key and the file for anything
+    else. The effective text holds the block itself, so that a dataset's stored scenario
+    needs no file."""
     key = "navigation.compensation"
     if not r.has(key):
         return None
-    name = r(key)
-    path = Path(name)
-    if not path.is_absolute() and source != "<string>":
-        path = Path(source).parent / path
+    value = r.raw["navigation"]["compensation"]
+    name = value
 
     def bad(what):
         raise ScenarioError(key, name, f"a CAL.yaml written by rins calibrate ({what})")
-    try:
-        if path.stat().st_size > MAX_FILE_BYTES:
-            bad("this file is too large")
-        raw = yaml.safe_load(path.read_text())
-    except OSError as e:
-        bad(e.strerror or str(e))
-    except (yaml.YAMLError, UnicodeDecodeError, ValueError):
-        bad("not valid YAML")
+    if isinstance(value, dict):
+        raw = value
+    elif isinstance(value, str) and value.strip() and "\0" not in value:
+        path = Path(value)
+        if not path.is_absolute() and source != "<string>":
+            path = Path(source).parent / path
+        try:
+            if path.stat().st_size > MAX_FILE_BYTES:
+                bad("this file is too large")
+            raw = yaml.safe_load(path.read_text())
+        except OSError as e:
+            bad(e.strerror or str(e))
+        except (yaml.YAMLError, UnicodeDecodeError, ValueError):
+            bad("not valid YAML")
+    else:
+        bad("a file path, or its imu: block")
     if not isinstance(raw, dict) or set(raw) != {"imu"} or not isinstance(raw["imu"], dict) \
             or not raw["imu"] or set(raw["imu"]) - {"gyro", "accel"}:
         bad("one 'imu:' block of gyro and accel")
@@ -419,6 +428,7 @@ def _read_compensation(r, source):
         imu = _read_imu(_Reader({"imu": raw["imu"]}))
     except ScenarioError as e:
         bad(f"{e.key}: got {short_repr(e.value)}, expected {e.expected}")
+    r.effective.setdefault("navigation", {})["compensation"] = {"imu": raw["imu"]}
     return imu
 
 

@@ -47,3 +47,23 @@ def test_compensation_undoes_the_sensor_model():
     # second order: (error)^2 of the 1e-4 relative errors times the increments
     assert np.abs(a - dth).max() < 1e-3 * before_th
     assert np.abs(b - dv).max() < 1e-3 * before_dv
+
+
+def test_scenario_key_reads_the_file_and_keeps_the_block(tmp_path):
+    """navigation.compensation: a CAL.yaml beside the scenario (a relative path) is read
+    into the navigation's Imu; the effective text holds the block, so the scenario parses
+    again without the file (a dataset's stored scenario)."""
+    import rins
+    (tmp_path / "CAL.yaml").write_text(
+        "imu:\n  gyro: {bias: [0.01 deg/h, 0.02 deg/h, 0.03 deg/h]}\n"
+        "  accel: {bias: 10 ug, inner_lever_arm: [1 cm, 2 cm, 3 cm]}\n")
+    sc_file = tmp_path / "s.yaml"
+    sc_file.write_text("name: s\nduration: 10 s\nnavigation: {compensation: CAL.yaml}\n")
+    sc = rins.load_scenario(sc_file)
+    comp = sc.navigation.compensation
+    np.testing.assert_allclose(comp.gyro.bias, np.radians([0.01, 0.02, 0.03]) / 3600)
+    np.testing.assert_allclose(comp.accel.bias, 10e-6 * 9.80665)
+    np.testing.assert_allclose(comp.accel.inner_lever_arm, np.diag([0.01, 0.02, 0.03]))
+    (tmp_path / "CAL.yaml").unlink()
+    again = rins.parse_scenario(sc.text)
+    assert again == sc and again.navigation.compensation == comp
