@@ -75,7 +75,7 @@ GROUPS = {
     "accel.scale_factor": ("accel", AXES, "ppm", _PPM, 300.0),
     "accel.misalignment": ("accel", LOWER, "arcsec", ARCSEC_RAD, 300.0),
     "gyro.scale_factor_asymmetry": ("gyro", AXES, "ppm", _PPM, 100.0),
-    "gyro.g_sensitivity": ("gyro", NINE, "deg/h/g", _DEG_H_G, 0.1),
+    "gyro.g_sensitivity": ("gyro", NINE, "deg/h/g", _DEG_H_G, 0.01),
     "accel.scale_factor_asymmetry": ("accel", AXES, "ppm", _PPM, 100.0),
     "accel.quadratic": ("accel", AXES, "ug/g^2", _UG_G2, 100.0),
     "accel.inner_lever_arm": ("accel", NINE, "cm", 0.01, 5.0),

@@ -36,8 +36,8 @@ def add_arguments(p):
 
 def main(args):
     from ..calibration import (CalibrationError, as_json, cal_yaml, calibrate,
-                               format_observability, format_table, parse_states, read_record,
-                               state_count, truth_values)
+                               format_observability, format_table, parameter_names,
+                               parse_states, read_record, state_count, truth_values)
     from .resources import estimate_calibrate
     src = Path(args.dataset)
     if not src.is_file():
@@ -53,7 +53,8 @@ def main(args):
                                         suffixes=(".yaml", ".yml"), what="a YAML file path")
     sc = base.stored_scenario(src)
     if sc is not None:
-        base.check_budget(estimate_calibrate(sc, len(groups), state_count(sc.imu, groups)),
+        base.check_budget(estimate_calibrate(sc, len(parameter_names(groups)),
+                                             state_count(sc.imu, groups)),
                           out, args, "calibrate a shorter run")
     try:
         record = read_record(src, groups)

@@ -272,10 +272,12 @@ def parse_bytes(text, option):
 
 
 # rins calibrate: the increments and attitude held whole, the Jacobians of one chunk; its
-# time per sample and per state squared measured by tools.calibration_checks (speed)
+# time is the covariance step of each 0.1 s block, cubic in the states (a 1100 s run at
+# 100 Hz with 45 states took 3.4 s, python -m tools.calibration_checks prints the 1 h ones)
 CALIBRATE_SAMPLE_BYTES = 3 * 48 + 32            # dtheta, dv (read, copied), q_s_i
 CALIBRATE_CHUNK_BYTES = 6 * 16384 * 3 * 8       # per parameter: Jg, Ja and their products
-CALIBRATE_SECONDS_PER_SAMPLE_STATE2 = 4.5e-9     # s per sample per (state count)^2
+CALIBRATE_BLOCK_SECONDS = 0.1                   # rins.calibration.BLOCK_SECONDS
+CALIBRATE_SECONDS_PER_STATE3 = 3e-9             # s per block per (state count)^3
 
 
 def estimate_calibrate(sc, n_params, n_states):
@@ -283,5 +285,6 @@ def estimate_calibrate(sc, n_params, n_states):
     parameters with ``n_states`` filter states in all."""
     n = sc.n_steps + 1
     memory = BASE_MEMORY + n * CALIBRATE_SAMPLE_BYTES + n_params * CALIBRATE_CHUNK_BYTES
-    seconds = 1.0 + n * n_states ** 2 * CALIBRATE_SECONDS_PER_SAMPLE_STATE2
+    blocks = sc.duration / CALIBRATE_BLOCK_SECONDS
+    seconds = 1.0 + blocks * n_states ** 3 * CALIBRATE_SECONDS_PER_STATE3
     return Estimate(memory, 4096.0, 0, seconds)
