@@ -58,7 +58,6 @@ UNOBSERVABLE_RATIO = 0.9  # at or above: the sequence leaves the parameter at it
 AXES = ("x", "y", "z")
 PAIRS = ("xy", "xz", "yx", "yz", "zx", "zy")       # docs/scenario.md's misalignment order
 LOWER = ("yx", "zx", "zy")
-DIAG = ("xx", "yy", "zz")
 NINE = tuple(a + b for a in AXES for b in AXES)
 _PPM = 1e-6
 _UG = 1e-6 * G0_M_S2
@@ -274,7 +273,7 @@ def calibrate(record, groups=BASE_STATES, observability_only=False, truth=None,
               progress=None):
     """Estimate the parameters of ``groups`` from a calibration record (``read_record``):
     a ``Calibration``. ``observability_only``: the covariance alone (no estimate)."""
-    dt, lat = record.dt, record.latitude
+    dt = record.dt
     dth, dv = record.dtheta, record.dv
     n = dth.shape[0]
     m = max(1, int(round(BLOCK_SECONDS / dt)))

@@ -8,10 +8,13 @@
 2. the same IMU navigating 24 h at rest (level, no table, 20 Hz) with and without
    navigation.compensation: CAL.yaml, the ratios of the peak horizontal velocity and
    position errors, per seed;
-3. speed: `rins calibrate` of one 1 h run at 100 Hz (21 parameters and all 54), wall
+3. the gyro-bias sigma of seed 1's run from the covariance alone, with and without the
+   preset's bias instability, 21 and 48 parameters;
+4. speed: `rins calibrate` of one 1 h run at 100 Hz (21 parameters and all 48), wall
    time and peak RSS of the process.
 
-    python -m tools.calibration_checks [--seeds 10] [--folder /tmp/rins-cal] [--skip nav]
+    python -m tools.calibration_checks [--seeds 10] [--folder /tmp/rins-cal]
+                                       [--skip seeds,nav,sigma,speed]
 """
 import argparse
 import os
@@ -23,20 +26,22 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+# a navigation-grade IMU before its calibration: the preset's noise, bias instability and
+# turn-on biases, with deterministic errors of an uncalibrated unit
 IMU = {
     "preset": "navigation",
-    "gyro": {"bias": ["0.01 deg/h", "-0.02 deg/h", "0.015 deg/h"],
-             "scale_factor": ["10 ppm", "-20 ppm", "15 ppm"],
-             "misalignment": ["10 arcsec", "-5 arcsec", "8 arcsec", "-12 arcsec", "6 arcsec",
-                              "9 arcsec"],
-             "scale_factor_asymmetry": ["2 ppm", "-3 ppm", "1 ppm"],
-             "g_sensitivity": ["0.002 deg/h/g", "-0.001 deg/h/g", "0.003 deg/h/g"]},
-    "accel": {"bias": ["50 ug", "-80 ug", "30 ug"],
-              "scale_factor": ["20 ppm", "-30 ppm", "40 ppm"],
-              "misalignment": ["5 arcsec", "-7 arcsec", "11 arcsec", "4 arcsec", "-9 arcsec",
-                               "6 arcsec"],
-              "scale_factor_asymmetry": ["5 ppm", "-4 ppm", "6 ppm"],
-              "quadratic": ["10 ug/g^2", "-8 ug/g^2", "12 ug/g^2"],
+    "gyro": {"bias": ["0.05 deg/h", "-0.08 deg/h", "0.06 deg/h"],
+             "scale_factor": ["50 ppm", "-80 ppm", "60 ppm"],
+             "misalignment": ["30 arcsec", "-20 arcsec", "25 arcsec", "-35 arcsec", "15 arcsec",
+                              "20 arcsec"],
+             "scale_factor_asymmetry": ["5 ppm", "-8 ppm", "4 ppm"],
+             "g_sensitivity": ["0.005 deg/h/g", "-0.004 deg/h/g", "0.006 deg/h/g"]},
+    "accel": {"bias": ["200 ug", "-300 ug", "150 ug"],
+              "scale_factor": ["80 ppm", "-100 ppm", "120 ppm"],
+              "misalignment": ["20 arcsec", "-25 arcsec", "30 arcsec", "15 arcsec", "-20 arcsec",
+                               "25 arcsec"],
+              "scale_factor_asymmetry": ["20 ppm", "-15 ppm", "25 ppm"],
+              "quadratic": ["30 ug/g^2", "-20 ug/g^2", "40 ug/g^2"],
               "inner_lever_arm": [["2 cm", "1 cm", "0 cm"], ["0.5 cm", "-1.5 cm", "0 cm"],
                                   ["0 cm", "1 cm", "3 cm"]]},
 }
@@ -72,7 +77,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=10)
     ap.add_argument("--folder", default="/tmp/rins-cal")
-    ap.add_argument("--skip", default="", help="comma-separated: seeds, nav, speed")
+    ap.add_argument("--skip", default="", help="comma-separated: seeds, nav, sigma, speed")
     args = ap.parse_args(argv)
     skip = set(args.skip.split(","))
     d = Path(args.folder)
@@ -136,6 +141,26 @@ def main(argv=None):
                   f"{np.median(r[:, 0]):.3f} (range {r[:, 0].min():.3f}-{r[:, 0].max():.3f}), "
                   f"peak position ratio median {np.median(r[:, 1]):.3f} (range "
                   f"{r[:, 1].min():.3f}-{r[:, 1].max():.3f})")
+    if "sigma" not in skip:
+        # the gyro-bias sigma of run 1's sequence from the covariance alone, with and
+        # without the preset's bias instability in the estimator's (and so the run's) model
+        import dataclasses
+        rec = C.read_record(d / "cal1.h5")
+        z3 = np.zeros(3)
+        for label, ga, aa in (("the preset's bias instability", None, None),
+                              ("no accelerometer bias instability", None, z3),
+                              ("no gyro bias instability", z3, None),
+                              ("no bias instability", z3, z3)):
+            imu = rec.imu
+            g = imu.gyro if ga is None else dataclasses.replace(imu.gyro, bias_instability=ga)
+            a = imu.accel if aa is None else dataclasses.replace(imu.accel, bias_instability=aa)
+            r2 = dataclasses.replace(rec, imu=dataclasses.replace(imu, gyro=g, accel=a))
+            for groups in (C.BASE_STATES, C.parse_states(["all"])):
+                cal = C.calibrate(r2, groups, observability_only=True)
+                sg = [cal.sigma[cal.names.index(f"gyro.bias.{x}")] /
+                      cal.scale[cal.names.index(f"gyro.bias.{x}")] for x in "xyz"]
+                print(f"gyro-bias sigma, {len(cal.names)} parameters, {label}: "
+                      f"{', '.join(f'{v:.4f}' for v in sg)} deg/h", flush=True)
     if "speed" not in skip:
         h5 = d / "cal1.h5"
         if not h5.exists():
