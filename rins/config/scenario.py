@@ -9,20 +9,22 @@ defaults, is ``SCHEMA`` below and docs/scenario.md.
 in, written as the user wrote them, with units) dumped as YAML: it is stored with the
 results, and ``parse_scenario(sc.text) == sc``.
 
-One module of some 530 lines on purpose: the reader, the overrides and the checks that
+One module of some 590 lines on purpose: the reader, the overrides and the checks that
 span several sections (the turntable against the IMU rate, the trajectory against the
 site, the aiding against the navigation) all go through one reader state, which records
-the effective text as it checks.
+the effective text as it checks (and reads the CAL.yaml of navigation.compensation with
+the same reader).
 """
 import copy
 import math
+from pathlib import Path
 
 import yaml
 
-from ..exceptions import ScenarioError, ScenarioFileError
+from ..exceptions import ScenarioError, ScenarioFileError, short_repr
 from ..io.trajectory_file import apply_log, held_log_reader, scenario_log
 from ..sensors.presets import preset_values
-from ..truth.schemes import DEFAULT_RATE, INDEXING_PRESETS
+from ..truth.schemes import DEFAULT_RATE, INDEXING_PRESETS, PRESET_AXES
 from .aiding import check_baro_samples, check_fixed_channel, read_aiding, read_baro_channel
 from .records import (Attitude, Earth, Imu, InitialErrors, Navigation, Output, Scenario,
                       SensorErrors, Site, TrajectoryConfig, TurntableConfig)
@@ -232,6 +234,12 @@ def _build(raw, source, read_log=None):
     if scheme == "reversing" and t_angle == 0:
         r.fail("turntable.angle", "a nonzero reversal angle such as '360 deg' for scheme "
                                   "reversing")
+    if scheme in PRESET_AXES and (turntable.axis, turntable.inner_axis) != PRESET_AXES[scheme]:
+        # the preset's moves are turns about the IMU's own axes on these gimbal axes only
+        want = PRESET_AXES[scheme]
+        key = "turntable.axis" if turntable.axis != want[0] else "turntable.inner_axis"
+        r.fail(key, f"axis: {want[0]} and inner_axis: {want[1]} for scheme {scheme} (its "
+                    "turns about the IMU's x, y and z need them)")
     moves_inner = scheme.startswith("dual_axis") or any(
         m.get("axis") == "inner" for m in moves)
     if turntable.axis == turntable.inner_axis and (moves_inner or
@@ -303,6 +311,7 @@ def _build(raw, source, read_log=None):
         r.fail("duration", f"a whole number of output intervals of 1/output.rate "
                            f"(got {intervals:.6g} intervals)")
 
+    compensation = _read_compensation(r, source)     # its block goes into the text
     # the earth section is only recorded as read, so wgs84 keeps no radius/gravity
     text = yaml.safe_dump(r.effective, sort_keys=False, default_flow_style=None,
                           allow_unicode=True, width=100)
@@ -322,7 +331,7 @@ def _build(raw, source, read_log=None):
     _check_rates(r, 1.0 / imu_rate, scheme, trajectory, sensors)
     check_baro_samples(r, vertical, aiding, imu_rate, n_sub)
     navigation = Navigation(vertical, initial, algorithm, n_sub, midpoint, lever_comp,
-                            baro_tau)
+                            baro_tau, compensation)
     return Scenario(name, duration, imu_rate, Earth(model, radius, gravity), site, attitude,
                     turntable, trajectory, imu, navigation, output, seed, aiding=aiding,
                     sweep=sweep, text=text, source=source)
@@ -364,8 +373,63 @@ def _read_imu(r):
         terms["scale_factor_asymmetry"] = r(k + "scale_factor_asymmetry")
         if sensor == "gyro":
             terms["g_sensitivity"] = r(k + "g_sensitivity")
+        else:
+            terms["quadratic"] = r(k + "quadratic")
+            terms["inner_lever_arm"] = r(k + "inner_lever_arm")
         sensors[sensor] = SensorErrors(bias, scale_factor, misalignment, density, **terms)
     return Imu(sensors["gyro"], sensors["accel"], preset)
+
+
+#: the keys of a triad a CAL.yaml may hold (what rins calibrate estimates)
+CALIBRATED_KEYS = ("bias", "scale_factor", "misalignment", "scale_factor_asymmetry",
+                   "g_sensitivity", "quadratic", "inner_lever_arm")
+
+
+def _read_compensation(r, source):
+    """The ``Imu`` of ``navigation.compensation`` (a CAL.yaml of ``rins calibrate``: one
+    ``imu:`` block of calibrated keys; a path relative to the scenario's folder, or the
+    block itself), or None; one ScenarioError naming the key and the file for anything
+    else. The effective text holds the block itself, so that a dataset's stored scenario
+    needs no file."""
+    key = "navigation.compensation"
+    if not r.has(key):
+        return None
+    value = r.raw["navigation"]["compensation"]
+    name = value
+
+    def bad(what):
+        raise ScenarioError(key, name, f"a CAL.yaml written by rins calibrate ({what})")
+    if isinstance(value, dict):
+        raw = value
+    elif isinstance(value, str) and value.strip() and "\0" not in value:
+        path = Path(value)
+        if not path.is_absolute() and source != "<string>":
+            path = Path(source).parent / path
+        try:
+            if path.stat().st_size > MAX_FILE_BYTES:
+                bad("this file is too large")
+            raw = yaml.safe_load(path.read_text())
+        except OSError as e:
+            bad(e.strerror or str(e))
+        except (yaml.YAMLError, UnicodeDecodeError, ValueError):
+            bad("not valid YAML")
+    else:
+        bad("a file path, or its imu: block")
+    if not isinstance(raw, dict) or set(raw) != {"imu"} or not isinstance(raw["imu"], dict) \
+            or not raw["imu"] or set(raw["imu"]) - {"gyro", "accel"}:
+        bad("one 'imu:' block of gyro and accel")
+    for triad, block in raw["imu"].items():
+        extra = sorted(set(block) - set(CALIBRATED_KEYS)) if isinstance(block, dict) else [""]
+        if extra:
+            bad(f"imu.{triad}.{extra[0]}: not a calibrated term of this IMU's layout; "
+                f"expected {', '.join(CALIBRATED_KEYS)}")
+    try:
+        _check_keys({"imu": raw["imu"]}, SCHEMA)
+        imu = _read_imu(_Reader({"imu": raw["imu"]}))
+    except ScenarioError as e:
+        bad(f"{e.key}: got {short_repr(e.value)}, expected {e.expected}")
+    r.effective.setdefault("navigation", {})["compensation"] = {"imu": raw["imu"]}
+    return imu
 
 
 # ---------------------------------------------------------------- public API
