@@ -16,6 +16,12 @@ Layout (every dataset has ``units``, ``frame`` and ``description`` attributes)::
     /truth/euler          [rad]  b->n     (N, 3) body heading, pitch, roll
     /truth/turntable_angle [rad] s->b     alpha, C_s^b = Rz(alpha) (single axis about z)
     /truth/turntable_angles [rad] s->b    (N, 2) outer, inner gimbal angles
+    /truth/imu_errors/gyro_bias, accel_bias  [rad/s], [m/s^2]  s  (N, 3) the total bias
+                          that corrupted the sample ending at each row's time (constant +
+                          turn-on + Markov/flicker states + random walk; dimension scale
+                          /truth/t); the deterministic terms as the group's attributes,
+                          each with its units in ``<name>_units`` (a run's dataset: not
+                          one ``rins mechanize`` writes from a record)
     /nav/...              the same for the computed solution
     /error/t              [s]
     /error/phi            [rad]  ENU      (N, 3) misalignment, C_n^{n'} = I - [phi x]
@@ -156,6 +162,18 @@ _SECOND_DIM = {"v_n": "enu", "q_s_n": "quaternion", "euler": "hpr", "turntable_a
 STATE_NAMES = ("lat", "lon", "h", "v_n", "q_s_n", "euler", "turntable_angle", "turntable_angles")
 ERROR_NAMES = ("phi", "dv", "dlat", "dlon", "dh", "euler", "north", "east", "horizontal")
 IMU_NAMES = ("dtheta_true", "dv_true", "dtheta", "dv")
+# /truth/imu_errors: the true sensor biases at the output rows (rins.sensors.imu_errors)
+IMU_ERRORS = "/truth/imu_errors"
+IMU_ERROR_NAMES = ("gyro_bias", "accel_bias")
+_IMU_ERROR_META = {
+    "gyro_bias": ("rad/s", "s", "total gyro bias x, y, z that corrupted the sample ending at "
+                                "the row's time: constant + turn-on + Markov/flicker states + "
+                                "random walk (the states' mean over that sample)"),
+    "accel_bias": ("m/s^2", "s", "total accelerometer bias x, y, z that corrupted the sample "
+                                 "ending at the row's time: constant + turn-on + "
+                                 "Markov/flicker states + random walk (the states' mean over "
+                                 "that sample)"),
+}
 _WIDTH = {"v_n": 3, "q_s_n": 4, "euler": 3, "turntable_angles": 2, "phi": 3, "dv": 3}
 
 
@@ -482,6 +500,7 @@ class DatasetWriter:
                     _attach_labels(g, ds, dim, scales)
                 self._datasets.append(((gname, name), ds))
             self._datasets.append(((gname, "t"), t))
+        self._imu_errors_layout(sc)
         if sc.aiding is not None:
             self._aiding_layout(sc.aiding)
         if getattr(sc.trajectory, "log", None) is not None:
@@ -556,13 +575,48 @@ class DatasetWriter:
                               track_times=False)
         return _label(ds, meta)
 
+    def _imu_errors_layout(self, sc):
+        """/truth/imu_errors: gyro_bias, accel_bias (N, 3) on /truth/t, the deterministic
+        terms of the scenario's IMU (``rins.sensors.imu_errors.attributes``: the model's
+        set-up, its turn-on draws) as attributes beside ``<name>_units``. Made with the
+        layout, before any chunk is stored, so that two runs give the same bytes; removed
+        by ``finish`` when no block brought rows for it (a record's navigation, a filter's
+        estimate)."""
+        from .sensors import SensorModel
+        from .sensors.imu_errors import attributes
+        self._imu_error_attrs = attrs = attributes(sc.imu, SensorModel(sc.imu, sc.dt, sc.seed))
+        g = self._f["truth"].create_group("imu_errors", track_order=False)
+        g.attrs["description"] = ("true sensor errors at the output rows: the total biases "
+                                  "that corrupted the sample ending at each row's time "
+                                  "(datasets), the deterministic terms (attributes)")
+        for name, (value, units) in attrs.items():
+            g.attrs[name] = np.asarray(value, dtype=float)
+            g.attrs[name + "_units"] = units
+        t = self._f["truth/t"]
+        scales = {}
+        for name in IMU_ERROR_NAMES:
+            ds = self._new(g, name, t.shape[0], (3,), _IMU_ERROR_META[name])
+            ds.dims[0].attach_scale(t)
+            _attach_labels(g, ds, "xyz", scales)
+            self._datasets.append((("imu_errors", name), ds))
+
     def sink(self, block):
-        """Store one ``rins.simulation.OutputBlock`` (rows in order, from row 0)."""
+        """Store one ``rins.simulation.OutputBlock`` (rows in order, from row 0); a run's
+        blocks carry the true sensor biases (``imu_errors``), which go to
+        /truth/imu_errors, created with the first block."""
         cols = self._cols
         for gname, d in (("truth", block.truth), ("nav", block.nav), ("error", block.error)):
             cols[gname, "t"].append(block.t)
             for name in (STATE_NAMES if gname != "error" else ERROR_NAMES):
                 cols[gname, name].append(d[name])
+        if block.imu_errors is not None:
+            if block.start == 0 and block.imu_error_attrs is not None:
+                for name, (value, _) in block.imu_error_attrs.items():
+                    if not np.array_equal(value, self._imu_error_attrs[name][0]):
+                        raise ValueError(f"{IMU_ERRORS}: attribute {name} of the run "
+                                         "differs from the scenario's")
+            for name in IMU_ERROR_NAMES:
+                cols["imu_errors", name].append(block.imu_errors[name])
 
     def imu_sink(self, k_first, dtheta_true, dv_true, dtheta, dv):
         """Store one chunk of full-rate increments (samples k_first, k_first + 1, ...)."""
@@ -604,11 +658,14 @@ class DatasetWriter:
         if result.rows is not None:
             raise ValueError("this Result holds only the summary rows of a streamed run; "
                              "its output went to the sink it was run with")
+        imu = getattr(result, "imu_errors", None)
         for a in range(0, result.t.shape[0], CHUNK_ROWS):
             s = slice(a, a + CHUNK_ROWS)
             self.sink(OutputBlock(a, result.t[s], {k: v[s] for k, v in result.truth.items()},
                                   {k: v[s] for k, v in result.nav.items()},
-                                  {k: v[s] for k, v in result.error.items()}))
+                                  {k: v[s] for k, v in result.error.items()},
+                                  None if imu is None else {k: v[s] for k, v in imu.items()},
+                                  getattr(result, "imu_error_attrs", None)))
         for sensor, block in (result.aiding or {}).items():
             self.aiding_sink(sensor, block)
 
@@ -620,6 +677,13 @@ class DatasetWriter:
         for col in self._cols.values():
             col.flush()
         self._writer.close()
+        fed = [self._cols[k].row for k in self._cols if k[0] == "imu_errors"]
+        if fed and not any(fed):        # no sensor truth came: the group is not written
+            t = self._f["truth/t"]
+            for k in [k for k in self._cols if k[0] == "imu_errors"]:
+                # t's list of the datasets it scales must not name removed ones
+                self._cols.pop(k).ds.dims[0].detach_scale(t)
+            del self._f["truth/imu_errors"]
         short = [f"{c.ds.name} ({c.row} of {c.n} rows)" for c in self._cols.values()
                  if not c.complete]
         if short:
@@ -724,6 +788,8 @@ _ROW_GROUPS = ("truth", "nav", "error", "imu", "sigma", "estimate", "nees", "tra
 _TAILS = {**{k: (w,) for k, w in _WIDTH.items()}, **{k: (3,) for k in IMU_NAMES}}
 _REQUIRED = {"/truth": ("t",) + STATE_NAMES, "/nav": ("t",) + STATE_NAMES,
              "/error": ("t",) + ERROR_NAMES, "/imu": ("t",) + IMU_NAMES}
+# subgroups on their parent's t (no t of their own): path -> the width of every dataset
+_ROW_SUBGROUPS = {IMU_ERRORS: (3,)}
 
 
 def read_dataset(path, groups=None, max_memory=MAX_MEMORY):
@@ -761,10 +827,11 @@ def _declared_bytes(obj):
     return total[0]
 
 
-def _read_group(h, path):
-    """{name: array} of a group, subgroups (/aiding/<sensor>) as nested dicts with their
-    attributes under 'attrs'; label coordinates left out; each dataset checked (float64,
-    its first axis as long as the group's t, the layout's width)."""
+def _read_group(h, path, parent_rows=None):
+    """{name: array} of a group, subgroups (/aiding/<sensor>, /truth/imu_errors) as nested
+    dicts with their attributes under 'attrs'; label coordinates left out; each dataset
+    checked (float64, its first axis as long as the group's t -- a subgroup without one,
+    /truth/imu_errors, its parent's -- the layout's width)."""
     import h5py
     g = h.group(path)
     name = path.rsplit("/", 1)[-1]
@@ -772,13 +839,17 @@ def _read_group(h, path):
     n = None
     if rows and "t" in g:
         n = h.dataset(path + "/t", "f8", (None,)).shape[0]
+    if path in _ROW_SUBGROUPS and parent_rows is not None:
+        out = {k: h.read(f"{path}/{k}", "f8", (parent_rows,) + _ROW_SUBGROUPS[path])
+               for k in g if k not in LABEL_DIMS}
+        return out
     for k in _REQUIRED.get(path, ()):
         h.dataset(f"{path}/{k}", "f8")           # the layout's datasets are all there
     out = {}
     for k in g:
         sub = f"{path}/{k}"
         if isinstance(g[k], h5py.Group):
-            out[k] = _read_group(h, sub)
+            out[k] = _read_group(h, sub, n)
             out[k]["attrs"] = h.attrs(sub)
         elif k not in LABEL_DIMS:
             shape = None

@@ -23,6 +23,7 @@ from .nav.error_series import navigation_errors
 from .nav.state import initial_state, new_hist
 from .rotations import euler_from_quat, quat_conj, quat_multiply
 from .sensors import SensorModel
+from .sensors.imu_errors import ImuErrorTruth, attributes as imu_error_attributes
 from .stages import FullRate
 from .truth.closed_form import ClosedFormTruth
 from .truth.general import ChebyshevTruth
@@ -40,12 +41,18 @@ class OutputBlock:
     """Output rows ``start`` .. ``start + len(t) - 1`` of a run, as ``simulate`` hands them
     to a sink: t [s] and the truth, nav and error dicts of ``Result`` for these rows.
     Every block but the last has POST_BLOCK rows and starts at a multiple of it. The
-    arrays are the sink's to keep (simulate does not reuse them); some are views."""
+    arrays are the sink's to keep (simulate does not reuse them); some are views.
+    imu_errors: {"gyro_bias" [rad/s], "accel_bias" [m/s^2]} (n, 3) the total biases in the
+    IMU frame that corrupted the sample ending at each row's time
+    (``rins.sensors.imu_errors``), imu_error_attrs the deterministic terms ({name: (value,
+    units)}); both None from a source without sensor truth (a record's navigation)."""
     start: int
     t: np.ndarray
     truth: dict
     nav: dict
     error: dict
+    imu_errors: dict = None
+    imu_error_attrs: dict = None
 
 
 @dataclass
@@ -64,6 +71,8 @@ class Result:
     the first non-finite row of every column. n_rows: the run's number of output rows.
     aiding: {sensor: {"t": ..., value name: ...}} the aiding streams (``rins.aiding``) of a
     run without an aiding sink, else None.
+    imu_errors, imu_error_attrs: as in ``OutputBlock``, for every row of a run held whole
+    (None for a streamed run: its rows went to the sink).
     """
     scenario: object
     t: np.ndarray
@@ -74,6 +83,8 @@ class Result:
     rows: np.ndarray = None
     n_rows: int = None
     aiding: dict = None
+    imu_errors: dict = None
+    imu_error_attrs: dict = None
 
     def __post_init__(self):
         if self.n_rows is None:
@@ -150,6 +161,8 @@ def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, rea
     truth, earth = build_truth(sc)
     truth.configure(threads=threads, read_ahead=read_ahead)
     sensors = SensorModel(sc.imu, dt, sc.seed)
+    # the true biases at the output rows, read from the model's own states and draws
+    imu_errors = ImuErrorTruth(sensors, every)
     baro = BaroFeed(sc, truth, earth) if sc.navigation.vertical == "baro" else None
     ref = np.array([sc.site.latitude, sc.site.longitude, sc.site.height])
     nav_cfg = sc.navigation
@@ -159,15 +172,16 @@ def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, rea
     truth0 = truth.states(np.zeros(1))
     state = initial_state(earth, truth0, sc.navigation.initial_errors, ref)
     n_out = n_steps // every + 1
-    post = _OutputRows(sc, truth, earth, ref, n_out, sink)
+    post = _OutputRows(sc, truth, earth, ref, n_out, sink,
+                       imu_error_attrs=imu_error_attributes(sc.imu, sensors))
 
     m = max(nsub, min(int(chunk_size), n_steps))
     m -= m % nsub                     # updates never straddle a chunk
-    loop = FullRate(m, m // every + 1, threaded=threads > 1)
+    loop = FullRate(m, m // every + 1, threaded=threads > 1, row_width=6)
     th, dv, mth, mdv = (a[:1] for a in loop.slots[0].arrays)
     # sample 0, (-dt, 0], only primes the two-sample algorithms
     truth.increments(0, th, dv)
-    sensors.corrupt(th, dv, mth, mdv)
+    bias0 = imu_errors.corrupt(0, th, dv, mth, mdv)
     lever0 = truth.lever_arm_increments(0, 1) if compensate else None
     if lever0 is not None:
         mdv -= lever0
@@ -175,25 +189,27 @@ def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, rea
         imu_sink(0, th, dv, mth, mdv)
     nav = Navigator(sc, earth, ref, state, mth[0].copy(), mdv[0].copy(), baro)
     post.reserve(loop.slots[0].out.shape[0])
-    post.add(state[None])
+    post.add(state[None], bias0)
     timing["setup"] = time.perf_counter() - t_start
 
-    def measure(k, c, th, dv, mth, mdv):
-        """The measured increments of samples k .. k + c - 1 into mth, mdv."""
+    def measure(k, c, th, dv, mth, mdv, bias_rows):
+        """The measured increments of samples k .. k + c - 1 into mth, mdv; returns the
+        true biases of the chunk's output rows (``ImuErrorTruth.corrupt``)."""
         truth.increments(k, th, dv)
-        sensors.corrupt(th, dv, mth, mdv)
+        bias = imu_errors.corrupt(k, th, dv, mth, mdv, bias_rows)
         if compensate:
             lever = truth.lever_arm_increments(k, c)
             if lever is not None:
                 # the navigation computer removes the table-motion acceleration it
                 # knows from the lever arm and the commanded table motion
                 mdv -= lever
+        return bias
 
     def output(slot):
         """A navigated chunk: its increments to the IMU sink, its rows to the post."""
         if imu_sink is not None:
             imu_sink(slot.k, *(a[:slot.c] for a in slot.arrays))
-        post.add(slot.out[:slot.rows])
+        post.add(slot.out[:slot.rows], slot.measured)
         bar.update(slot.c)
 
     from tqdm import tqdm
@@ -305,8 +321,13 @@ class _OutputRows:
     POST_BLOCK rows (the same blocks whatever the chunk size, so the same bits), each
     block gathered into the ``Result`` or handed to the sink as it is complete."""
 
-    def __init__(self, sc, truth, earth, ref, n_out, sink):
+    def __init__(self, sc, truth, earth, ref, n_out, sink, imu_error_attrs=None):
         self.truth, self.earth, self.ref = truth, earth, ref
+        # the true sensor biases of each row (gyro, accel: (., 6)) when the rows' source
+        # has them (``add``'s bias): a run's, not a record's
+        self.imu_error_attrs = imu_error_attrs
+        self.bias = None
+        self.whole_bias = None
         self.sc, self.n_out, self.sink = sc, n_out, sink
         self.step = sc.output_every * sc.dt
         self.pending = None
@@ -319,10 +340,19 @@ class _OutputRows:
     def reserve(self, rows_per_chunk):
         """Room for a block plus the rows one kernel call adds."""
         self.pending = np.empty((POST_BLOCK + rows_per_chunk, STATE_SIZE))
+        if self.imu_error_attrs is not None:
+            self.bias = np.empty((POST_BLOCK + rows_per_chunk, 6))
 
-    def add(self, rows):
+    def add(self, rows, bias=None):
+        """The next output rows (state rows of the mechanization) and, for a run with
+        sensor truth, their true biases ((r, 6): gyro [rad/s], accel [m/s^2])."""
         p = self.n_pending
         self.pending[p:p + rows.shape[0]] = rows
+        if self.bias is not None:
+            if bias is None or bias.shape[0] != rows.shape[0]:
+                raise RuntimeError(f"{rows.shape[0]} output rows, "
+                                   f"{None if bias is None else bias.shape[0]} rows of biases")
+            self.bias[p:p + rows.shape[0]] = bias
         self.n_pending = p + rows.shape[0]
         while self.n_pending >= POST_BLOCK:
             self._block(POST_BLOCK)
@@ -349,6 +379,9 @@ class _OutputRows:
             # served the errors and Euler angles; not stored (memory at 60 h)
             for key in ("q_b_n", "q_s_b_measured", "dlat", "dlon"):
                 del d[key]
+        imu = None
+        if self.bias is not None:
+            imu = {"gyro_bias": self.bias[:n, :3].copy(), "accel_bias": self.bias[:n, 3:].copy()}
         if self.sink is None:
             s = slice(a, a + n)
             for whole, part in zip(self.whole, (tr, nv, er)):
@@ -356,14 +389,22 @@ class _OutputRows:
                     if key not in whole:
                         whole[key] = np.empty((self.n_out,) + val.shape[1:])
                     whole[key][s] = val
+            if imu is not None:
+                if self.whole_bias is None:
+                    self.whole_bias = {k: np.empty((self.n_out, 3)) for k in imu}
+                for key, val in imu.items():
+                    self.whole_bias[key][s] = val
         rest = self.n_pending - n
         self.pending[:rest] = self.pending[n:n + rest]
+        if self.bias is not None:
+            self.bias[:rest] = self.bias[n:n + rest]
         self.n_pending = rest
         self.done = a + n
         if self.sink is not None:
             for d in (tr, nv):
                 d["turntable_angle"] = d["turntable_angles"][:, 0]
-            block = OutputBlock(a, t, tr, nv, er)
+            block = OutputBlock(a, t, tr, nv, er, imu,
+                                None if imu is None else self.imu_error_attrs)
             self.kept.add(block)
             t1 = time.perf_counter()
             self.seconds += t1 - t0
@@ -381,7 +422,9 @@ class _OutputRows:
         for d in (truth_d, nav):
             d["turntable_angle"] = d["turntable_angles"][:, 0]
         t = np.arange(self.n_out) * self.step
-        return Result(self.sc, t, truth_d, nav, error, timing)
+        return Result(self.sc, t, truth_d, nav, error, timing, imu_errors=self.whole_bias,
+                      imu_error_attrs=None if self.whole_bias is None else
+                      self.imu_error_attrs)
 
 
 class _SummaryRows:

@@ -21,12 +21,16 @@ SLOTS = 3           # chunks in flight in a threaded run: measured, navigated, o
 
 class _Slot:
     """The buffers of one chunk in flight: true and measured increments (m, 3) each, the
-    output rows of its navigation; k, c: its first sample and length, rows: its rows."""
+    output rows of its navigation; k, c: its first sample and length, rows: its rows;
+    extra: (out_rows, row_width) rows ``measure`` fills for the chunk's output rows (a
+    run's true biases), or None; measured: what ``measure`` returned for it."""
 
-    def __init__(self, m, out_rows):
+    def __init__(self, m, out_rows, row_width=0):
         self.arrays = tuple(np.empty((m, 3)) for _ in range(4))   # th, dv, mth, mdv
         self.out = np.empty((out_rows, STATE_SIZE))
+        self.extra = np.empty((out_rows, row_width)) if row_width else None
         self.k = self.c = self.rows = 0
+        self.measured = None
 
 
 class _Failure:
@@ -48,13 +52,18 @@ class FullRate:
     of a sweep) the three one after the other in the caller's thread. Each stage takes
     the chunks in order, so the results are the same bits either way. An exception of a
     stage is raised in the caller's thread; one of the caller's (an interrupt, a full
-    disk) stops the stages after the chunk they are on."""
+    disk) stops the stages after the chunk they are on.
+
+    row_width: with it, each slot has an (out_rows, row_width) buffer, passed to
+    ``measure`` as its last argument, for rows measured beside the increments (the true
+    sensor biases at the output rows): buffers made once, as the others, so that memory
+    does not depend on the run."""
 
     JOIN = 1.0          # s: the longest wait for a stage to end after an exception
 
-    def __init__(self, m, out_rows, threaded):
+    def __init__(self, m, out_rows, threaded, row_width=0):
         self.m, self.threaded = m, threaded
-        self.slots = [_Slot(m, out_rows) for _ in range(SLOTS if threaded else 1)]
+        self.slots = [_Slot(m, out_rows, row_width) for _ in range(SLOTS if threaded else 1)]
         self.seconds = [0.0, 0.0]           # measure, navigate: seconds of work
 
     def _chunks(self, n_steps):
@@ -66,7 +75,8 @@ class FullRate:
 
     def _measure(self, slot, measure):
         t0 = time.perf_counter()
-        measure(slot.k, slot.c, *(a[:slot.c] for a in slot.arrays))
+        extra = () if slot.extra is None else (slot.extra,)
+        slot.measured = measure(slot.k, slot.c, *(a[:slot.c] for a in slot.arrays), *extra)
         self.seconds[0] += time.perf_counter() - t0
 
     def _navigate(self, slot, navigate):

@@ -25,7 +25,8 @@ def _run_with_imu(sc, path):
 
 def _groups(path):
     with h5py.File(path) as f:
-        return {g: {k: f[g][k][()] for k in f[g]} for g in ("truth", "nav", "error")}
+        return {g: {k: f[g][k][()] for k in f[g] if isinstance(f[g][k], h5py.Dataset)}
+                for g in ("truth", "nav", "error")}
 
 
 @pytest.mark.parametrize("scenario, overrides", [
@@ -129,7 +130,7 @@ def test_psins_record(tmp_path):
     _run_with_imu(sc, tmp_path / "run.h5")
     with h5py.File(tmp_path / "run.h5") as f:
         th, dv, t = f["imu/dtheta"][()], f["imu/dv"][()], f["imu/t"][()]
-        tr = {k: f["truth"][k][()] for k in f["truth"]}
+        tr = {k: f["truth"][k][()] for k in f["truth"] if isinstance(f["truth"][k], h5py.Dataset)}
         nav_h = f["nav/h"][()]
     d = tmp_path / "psins"
     write_psins(d, t, th, dv, tr["t"], tr["lat"], tr["lon"], tr["h"], tr["euler"], tr["v_n"])

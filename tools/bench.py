@@ -436,7 +436,7 @@ def section_dataset():
                 rows = f["error/t"].shape[0]
                 if label.startswith("60 h, 1 Hz"):
                     data = [f[g][k][()] for g in ("truth", "nav", "error") for k in f[g]
-                            if f[g][k].dtype.kind == "f"]
+                            if isinstance(f[g][k], h5py.Dataset) and f[g][k].dtype.kind == "f"]
             print(f"   {label:<22}{rows:>10}{wall:>10.2f}{rss:>15.0f}{size:>11.1f}")
         raw = sum(a.nbytes for a in data) / 2**20
         table = _compression_table(data, Path(tmp) / "c.h5")

@@ -43,7 +43,8 @@ def _truth(sc, folder, tag=""):
     path = Path(folder) / f"{sc.name}{tag}.h5"
     write_dataset(path, simulate(sc))
     with h5py.File(path, "r") as f:
-        return (f["truth/t"][()], {k: f["truth"][k][()] for k in f["truth"]},
+        return (f["truth/t"][()], {k: f["truth"][k][()] for k in f["truth"]
+                                    if isinstance(f["truth"][k], h5py.Dataset)},
                 {k: f["error"][k][()] for k in f["error"]})
 
 

@@ -82,7 +82,7 @@ def psins(minutes, folder):
         r0 = simulate(sc, sink=w.sink, imu_sink=w.imu_sink)
     with h5py.File(path) as f:
         th, dv, t = f["imu/dtheta"][()], f["imu/dv"][()], f["imu/t"][()]
-        tr = {k: f["truth"][k][()] for k in f["truth"]}
+        tr = {k: f["truth"][k][()] for k in f["truth"] if isinstance(f["truth"][k], h5py.Dataset)}
     d = Path(folder) / "psins"
     write_psins(d, t, th, dv, tr["t"], tr["lat"], tr["lon"], tr["h"], tr["euler"], tr["v_n"])
     res, _ = mechanize_record(d)

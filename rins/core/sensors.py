@@ -236,3 +236,19 @@ def apply_stochastic(dtheta, dv, P, S, G, rng, flags, out_dtheta, out_dv):
         _white(out_dtheta, out_dv, P, rng, flags[2:4])
     if flags[8]:
         _quantize(out_dtheta, out_dv, P, S)
+
+
+@njit(cache=True, nogil=True)
+def bias_integrals(P, S, rng, flags, out_dtheta, out_dv):
+    """The Markov and random-walk terms alone, per sample: ``out_*`` set to zero, then
+    what ``apply_stochastic`` adds to its outputs for them (the same ``_markov`` on the
+    same states, flags as there), S and rng advanced as it advances them.
+
+    Run on copies of S and rng taken before ``apply_stochastic`` runs on the same
+    samples, it gives the integral over each sample of the bias states that corrupted it
+    ([rad] gyros, [m/s] accelerometers; IMU frame s), from the same draws: the truth of
+    those states read, not drawn again. Samples in chunks of any size give the same."""
+    out_dtheta[:] = 0.0
+    out_dv[:] = 0.0
+    if flags[4] or flags[5] or flags[6] or flags[7]:
+        _markov(out_dtheta, out_dv, P, S, rng, flags[4:6], flags[6:8])

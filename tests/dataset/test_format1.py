@@ -27,7 +27,8 @@ def test_format_1_reads_as_format_2(tmp_path):
     new = read_dataset(tmp_path / "new.h5")
     assert set(old) == set(new) | {"imu"}
     for g in ("truth", "nav", "error"):
-        assert set(old[g]) == set(new[g]), g
+        # format 2 adds /truth/imu_errors (the true sensor errors), format 1 has none
+        assert set(old[g]) == set(new[g]) - {"imu_errors"}, g
         for k, v in old[g].items():
             assert v.shape == new[g][k].shape, (g, k)
             np.testing.assert_allclose(v, new[g][k], rtol=1e-12, atol=1e-15, err_msg=f"{g}/{k}")

@@ -52,7 +52,8 @@ def logged(tmp_path_factory):
 
 def _groups(path):
     with h5py.File(path) as f:
-        return {g: {k: f[g][k][()] for k in f[g] if f[g][k].dtype.kind == "f"}
+        return {g: {k: f[g][k][()] for k in f[g]
+                    if isinstance(f[g][k], h5py.Dataset) and f[g][k].dtype.kind == "f"}
                 for g in GROUPS if g in f}
 
 

@@ -81,7 +81,7 @@ def test_format_2_layout(fast, tmp_path):
     d = read_dataset(path)
     np.testing.assert_array_equal(d["error"]["t"], res.t)
     assert set(d["error"]) == set(ERROR_NAMES) | {"t"}
-    assert set(d["truth"]) == set(STATE_NAMES) | {"t"}
+    assert set(d["truth"]) == set(STATE_NAMES) | {"t", "imu_errors"}
 
 
 def _kinds(n, rng):
@@ -129,9 +129,11 @@ def test_streamed_file_holds_the_whole_runs_bits(fast, tmp_path, monkeypatch, ch
     d = read_dataset(path)
     for g in ("truth", "nav", "error"):
         ref = getattr(whole, g)
-        assert set(d[g]) == set(ref) | {"t"}
+        assert set(d[g]) - {"imu_errors"} == set(ref) | {"t"}
         for k, v in ref.items():
             assert d[g][k].tobytes() == np.ascontiguousarray(v).tobytes(), (g, k)
+    for k, v in whole.imu_errors.items():       # /truth/imu_errors, streamed as held whole
+        assert d["truth"]["imu_errors"][k].tobytes() == v.tobytes(), k
         assert d[g]["t"].tobytes() == whole.t.tobytes()
     with h5py.File(path) as f:
         assert f["error/phi"].chunks == (chunk_rows, 1)          # a chunk per column

@@ -33,7 +33,8 @@ def test_every_group_opens_with_time_as_its_coordinate(path, group):
         np.testing.assert_array_equal(ds.t.values, g["t"][()])
         assert set(ds.dims) == GROUP_DIMS[group]
         assert not any(d.startswith("phony") for d in ds.dims)
-        names = {k for k in g if k not in ds.coords}
+        # /truth/imu_errors is a group of its own (opened with group="truth/imu_errors")
+        names = {k for k in g if k not in ds.coords and isinstance(g[k], h5py.Dataset)}
         assert set(ds.data_vars) == names
         for name in names:
             v = ds[name]
