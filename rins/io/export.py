@@ -11,6 +11,9 @@
   - ``truth-table.csv``, ``nav-table.csv``: ``t [s], outer [deg]`` (and ``inner [deg]``
     for a two-axis table) the gimbal angles, ``q_s_n_w, q_s_n_x, q_s_n_y, q_s_n_z [1]``
     the IMU attitude quaternion (scalar first);
+  - ``truth-imu_errors.csv`` (with /truth, when the dataset has /truth/imu_errors):
+    ``t [s], gyro_bias_x, gyro_bias_y, gyro_bias_z [rad/s], accel_bias_x, accel_bias_y,
+    accel_bias_z [m/s^2]``, the true total biases in the IMU frame s (in both layouts);
   - ``error.csv``: ``t [s], phi_E, phi_N, phi_U [deg], dvE, dvN, dvU [m/s], dlat,
     dlon [deg], dh [m], dheading, dpitch, droll [deg], north, east, horizontal [m]``;
   - ``imu.csv``: ``t [s], dtheta_x, dtheta_y, dtheta_z [rad], dv_x, dv_y, dv_z [m/s]``,
@@ -206,6 +209,19 @@ def _imu_table(h, inner):
     return Table("imu.csv", cols, n)
 
 
+def _imu_errors_table(h):
+    """truth-imu_errors.csv: the true biases of /truth/imu_errors on /truth/t."""
+    p = "/truth/imu_errors"
+    n = _rows(h, "/truth")
+    for k in ("gyro_bias", "accel_bias"):
+        h.dataset(f"{p}/{k}", "f8", (n, 3))
+    cols = [Column("t [s]", "/truth/t")]
+    cols += [Column(f"gyro_bias_{c} [rad/s]", f"{p}/gyro_bias", i) for i, c in enumerate("xyz")]
+    cols += [Column(f"accel_bias_{c} [m/s^2]", f"{p}/accel_bias", i)
+             for i, c in enumerate("xyz")]
+    return Table("truth-imu_errors.csv", cols, n)
+
+
 def _aiding_tables(h):
     out = []
     top = h.group("/aiding")
@@ -380,6 +396,8 @@ def plan_export(path, groups=None, layout="rins"):
             elif g.startswith("aiding/"):
                 tables += [t for t in _aiding_tables(h)
                            if t.name == f"aiding-{g.split('/', 1)[1]}.csv"]
+        if "truth" in groups and h.has("/truth/imu_errors"):
+            tables.append(_imu_errors_table(h))
     return Plan(str(src), tables, text, tuple(groups), layout)
 
 

@@ -59,7 +59,7 @@ def test_every_group_reads_back_to_the_dataset(car):
     path, out = car
     names = sorted(p.name for p in out.iterdir())
     assert names == ["aiding-gnss.csv", "error.csv", "imu.csv", "nav-table.csv", "nav.csv",
-                     "scenario.yaml", "truth-table.csv", "truth.csv"]
+                     "scenario.yaml", "truth-imu_errors.csv", "truth-table.csv", "truth.csv"]
     deg = math.pi / 180
     for g in ("truth", "nav"):
         d = group(path, g)
