@@ -46,7 +46,7 @@ def test_the_command_writes_the_folder(datasets, tmp_path):
     assert r.stderr == ""
     names = sorted(p.name for p in (tmp_path / "out" / "csv").iterdir())
     assert names == ["error.csv", "imu.csv", "nav-table.csv", "nav.csv", "scenario.yaml",
-                     "truth-table.csv", "truth.csv"]
+                     "truth-imu_errors.csv", "truth-table.csv", "truth.csv"]
     assert "imu.csv" in r.stdout
     with h5py.File(datasets / "imu.h5") as f:
         n = f["imu/t"].shape[0]
@@ -106,7 +106,8 @@ def test_an_existing_folder_needs_force(datasets, tmp_path, capsys):
     after = snapshot(out)
     assert after["notes.txt"] == b"mine"                    # not ours: left
     assert after["truth.csv"].startswith(b"t [s],lat [deg]")   # ours: replaced
-    assert sorted(after) == ["notes.txt", "scenario.yaml", "truth-table.csv", "truth.csv"]
+    assert sorted(after) == ["notes.txt", "scenario.yaml", "truth-imu_errors.csv",
+                             "truth-table.csv", "truth.csv"]
     # an empty folder is a new one
     (tmp_path / "empty").mkdir()
     assert main(["export", str(datasets / "imu.h5"), "-o", str(tmp_path / "empty"), "-q",

@@ -135,7 +135,7 @@ def test_truth_read_back_as_a_logged_trajectory_closes(tmp_path):
                                                     "imu.preset=none"], imu=False)
     ex.export_dataset(tmp_path / "ship.h5", tmp_path / "out", groups=("truth",))
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [
-        "scenario.yaml", "truth-table.csv", "truth.csv"]
+        "scenario.yaml", "truth-imu_errors.csv", "truth-table.csv", "truth.csv"]
     truth = group(tmp_path / "ship.h5", "truth")
     log = read_trajectory(tmp_path / "out" / "truth.csv")
     np.testing.assert_allclose(log.lat0 + log.dlat, truth["lat"], rtol=1e-15, atol=0)
