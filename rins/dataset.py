@@ -652,8 +652,8 @@ class DatasetWriter:
         return g
 
     def write_result(self, result):
-        """Store the output-rate groups /truth, /nav and /error of a whole ``Result``
-        (and its aiding streams)."""
+        """Store the output-rate groups /truth (with /truth/imu_errors when the Result
+        has them), /nav and /error of a whole ``Result`` (and its aiding streams)."""
         from .simulation import OutputBlock
         if result.rows is not None:
             raise ValueError("this Result holds only the summary rows of a streamed run; "

@@ -122,8 +122,9 @@ def build_truth(sc):
 
 
 #: B per output row a ``Result`` held whole costs: the mechanization's rows (10), truth,
-#: nav and error series (15 + 15 + 14) and the post-processing's temporaries
-RESULT_ROW_BYTES = (10 + 44 + 20) * 8
+#: nav and error series (15 + 15 + 14), the true sensor biases (6) and the
+#: post-processing's temporaries
+RESULT_ROW_BYTES = (10 + 44 + 6 + 20) * 8
 
 
 def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, read_ahead=True,
@@ -192,7 +193,7 @@ def simulate(sc, *, chunk_size=DEFAULT_CHUNK, progress=False, imu_sink=None, rea
     post.add(state[None], bias0)
     timing["setup"] = time.perf_counter() - t_start
 
-    def measure(k, c, th, dv, mth, mdv, bias_rows):
+    def measure(k, c, th, dv, mth, mdv, bias_rows=None):
         """The measured increments of samples k .. k + c - 1 into mth, mdv; returns the
         true biases of the chunk's output rows (``ImuErrorTruth.corrupt``)."""
         truth.increments(k, th, dv)

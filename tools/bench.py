@@ -23,7 +23,8 @@ Prints, measured in this run (the machine is noisy, so ratios are what count):
    throughput of ``rins sweep`` on 1 and 2 local workers (``sweep``); 10. the batched
    Monte Carlo kernel beside the single-trajectory one (``batch``, tools.bench_batch);
    11. truth generation from a logged trajectory and ``rins mechanize`` (``logged``,
-   tools.bench_logged).
+   tools.bench_logged); 12. what ``/truth/imu_errors`` costs a run in time, peak RSS and
+   file size (``imu_errors``, tools.imu_errors_cost).
 
 One module of some 540 lines: the sections share the C reference, the increments and the
 child-process measurements, and each is a function that ``--skip`` names.
@@ -548,7 +549,8 @@ def main(argv=None):
     p.add_argument("--hours", type=float, default=10.0, help="kernel section length [h]")
     p.add_argument("--skip", default="", help="comma list of sections to skip: "
                                               "kernel,e2e,peer,generation,run,dataset,"
-                                              "sensors,checks,sweep,batch,logged")
+                                              "sensors,checks,sweep,batch,logged,"
+                                              "imu_errors")
     a = p.parse_args(argv)
     skip = set(a.skip.split(","))
     lib = exe = None
@@ -581,6 +583,9 @@ def main(argv=None):
     if "logged" not in skip:
         from tools.bench_logged import section_logged
         section_logged()
+    if "imu_errors" not in skip:
+        from tools.imu_errors_cost import section as section_imu_errors
+        section_imu_errors()
 
 
 if __name__ == "__main__":

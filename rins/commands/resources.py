@@ -39,8 +39,9 @@ READ_AHEAD_BLOCKS, READ_AHEAD_SAMPLES, READ_AHEAD_SAMPLE_BYTES = 3, 1 << 18, 9 *
 # B per output row of a ``Result`` held whole: ``rins.simulation.RESULT_ROW_BYTES``, the
 # library's own check, repeated (a test holds them equal) so that estimating imports no
 # numba
-ROW_MEMORY = (10 + 44 + 20) * 8
-ROW_DISK = 44 * 8                # B per output row: /truth, /nav, /error, uncompressed
+ROW_MEMORY = (10 + 44 + 6 + 20) * 8
+# B per output row: /truth, /nav, /error and /truth/imu_errors (6), uncompressed
+ROW_DISK = (44 + 6) * 8
 IMU_SAMPLE_DISK = (4 * 3 + 1) * 8   # B per IMU sample: dtheta_true, dv_true, dtheta, dv, t
 # rins allan holds one channel at a time: its increments, overwritten by its phase
 # (float64), and their finite mask (1 byte): a bound of 1.5 float64 a sample
