@@ -86,8 +86,8 @@ def test_the_api_refuses_a_result_it_could_not_hold(tmp_path):
     from rins.simulation import RESULT_ROW_BYTES
     assert RESULT_ROW_BYTES == R.ROW_MEMORY                 # the command's figure is the API's
     sc = load_scenario(ROTATING, ["duration=1000 h", "output.rate=10 Hz"])
-    # 36 000 001 rows of 592 B: 19.8 GiB
-    with pytest.raises(ResourceLimit, match="simulate would hold about 19.8 GiB"):
+    # 36 000 001 rows of 640 B (with /truth/imu_errors): 21.5 GiB
+    with pytest.raises(ResourceLimit, match="simulate would hold about 21.5 GiB"):
         simulate(sc, max_memory=2**30)
     with pytest.raises(ResourceLimit, match="pass a sink"):
         simulate(load_scenario(ROTATING, ["duration=100000 h"]))
