@@ -8,7 +8,7 @@ Each case runs in a child process of its own (``--child``), streamed into a data
 ``rins run`` writes it (warm numba cache, two threads); "without" replaces
 ``rins.simulation.ImuErrorTruth`` by the bare ``SensorModel.corrupt`` and gives the
 writer blocks without biases (the group is then not written). Prints per case the best
-wall time of ``--repeat`` alternating runs, the peak RSS (``resource.getrusage``), the
+wall and CPU time of ``--repeat`` alternating runs, the peak RSS (``resource.getrusage``), the
 file sizes and the stored bytes of the group, and checks that every other dataset is the
 same bits in both files.
 """
@@ -34,7 +34,8 @@ CASES = [
 
 
 def child(mode, scenario, out, sets):
-    """One run into ``out``; prints {"wall": s, "rss": bytes} as JSON."""
+    """One run into ``out``; prints {"wall": s, "cpu": s, "rss": bytes} as JSON (cpu: the
+    process's user + system time, what a loaded machine moves least)."""
     import resource
 
     import numpy as np
@@ -75,8 +76,9 @@ def child(mode, scenario, out, sets):
         S.simulate(sc, sink=sink, imu_sink=w.imu_sink if sc.output.imu else None,
                    aiding_sink=w.aiding_sink if sc.aiding is not None else None)
     wall = time.perf_counter() - t0
-    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-    print(json.dumps({"wall": wall, "rss": rss}))
+    use = resource.getrusage(resource.RUSAGE_SELF)
+    print(json.dumps({"wall": wall, "cpu": use.ru_utime + use.ru_stime,
+                      "rss": use.ru_maxrss * 1024}))
 
 
 def _run(mode, scenario, out, sets):
@@ -108,23 +110,28 @@ def section(repeat=3):
     """Prints the table (``tools.bench`` section 12)."""
     print("\n12. /truth/imu_errors: a run with the true sensor errors stored against one "
           f"without (best of {repeat}, alternating; child processes, warm cache)")
-    print(f"   {'case':<42}{'wall with':>10}{'without':>9}{'cost':>8}{'RSS with':>10}"
-          f"{'without':>9}{'file with':>11}{'without':>9}{'group':>8}")
+    print(f"   {'case':<42}{'wall with':>10}{'without':>9}{'cost':>8}{'CPU with':>10}"
+          f"{'without':>9}{'cost':>8}{'RSS with':>10}{'without':>9}{'file with':>11}"
+          f"{'without':>9}{'group':>8}")
     with tempfile.TemporaryDirectory() as tmp:
         for label, scenario, sets in CASES:
             a, b = Path(tmp) / "with.h5", Path(tmp) / "without.h5"
             _run("with", scenario, a, sets)                  # warm the cache
             walls = {"with": [], "without": []}
+            cpus = {"with": [], "without": []}
             rss = {}
             for _ in range(repeat):
                 for mode, out in (("with", a), ("without", b)):
                     r = _run(mode, scenario, out, sets)
                     walls[mode].append(r["wall"])
+                    cpus[mode].append(r["cpu"])
                     rss[mode] = max(rss.get(mode, 0), r["rss"])
             same, n, stored = _same_other_bits(a, b)
             w1, w0 = min(walls["with"]), min(walls["without"])
+            c1, c0 = min(cpus["with"]), min(cpus["without"])
             mib = 2 ** 20
             print(f"   {label:<42}{w1:>9.2f}s{w0:>8.2f}s{(w1 - w0) / w0:>+8.1%}"
+                  f"{c1:>9.2f}s{c0:>8.2f}s{(c1 - c0) / c0:>+8.1%}"
                   f"{rss['with'] / 1e6:>8.0f}MB{rss['without'] / 1e6:>7.0f}MB"
                   f"{a.stat().st_size / mib:>9.2f}Mi{b.stat().st_size / mib:>7.2f}Mi"
                   f"{stored / mib:>6.2f}Mi   other {n} datasets "
