@@ -26,7 +26,7 @@ Prints, measured in this run (the machine is noisy, so ratios are what count):
    tools.bench_logged); 12. what ``/truth/imu_errors`` costs a run in time, peak RSS and
    file size (``imu_errors``, tools.imu_errors_cost).
 
-One module of some 540 lines: the sections share the C reference, the increments and the
+One module of some 590 lines: the sections share the C reference, the increments and the
 child-process measurements, and each is a function that ``--skip`` names.
 """
 import argparse

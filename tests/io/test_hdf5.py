@@ -69,7 +69,9 @@ def test_read_dataset_reads_the_good_file(base):
 def test_read_dataset_refuses_beyond_max_memory_before_reading(base):
     from rins.exceptions import ResourceLimit
     d = rins.read_dataset(base, groups=["truth"])
-    held = sum(v.nbytes for k, v in d["truth"].items() if k != "attrs")
+    # /truth/imu_errors reads as a nested dict of its arrays
+    held = sum(sum(x.nbytes for j, x in v.items() if j != "attrs") if isinstance(v, dict)
+               else v.nbytes for k, v in d["truth"].items() if k != "attrs")
     rins.read_dataset(base, groups=["truth"], max_memory=held)
     with pytest.raises(ResourceLimit, match=f"reading '{base}'.*max_memory"):
         rins.read_dataset(base, groups=["truth"], max_memory=held // 2)
