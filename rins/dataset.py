@@ -1,6 +1,6 @@
 """HDF5 datasets: layout, streaming atomic writing, reading (docs/dataset.md).
 
-One module of some 800 lines on purpose: the layout tables, the streaming writer with its
+One module of some 930 lines on purpose: the layout tables, the streaming writer with its
 encoder threads and the readers of both format versions describe one file format and
 change together.
 
@@ -67,7 +67,7 @@ complete, so a crash, an error or an interrupt never leaves a partial dataset un
 the real name (the temporary file is removed, its HDF5 objects closed first); an
 existing file is only replaced when ``force`` is given.
 
-It is one module of ~800 lines on purpose: the layout, the chunk encoder, the writer
+It is one module of ~930 lines on purpose: the layout, the chunk encoder, the writer
 threads and the reader are one file format, changed together.
 """
 import io
