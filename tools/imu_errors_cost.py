@@ -10,7 +10,8 @@ Each case runs in a child process of its own (``--child``), streamed into a data
 writer blocks without biases (the group is then not written). Prints per case the best
 wall and CPU time of ``--repeat`` alternating runs, the peak RSS (``resource.getrusage``), the
 file sizes and the stored bytes of the group, and checks that every other dataset is the
-same bits in both files.
+same bits in both files; then the numpy memory (tracemalloc's peak) of the paper run
+at 100 Hz output for 12 and 36 min with and without the group.
 """
 import argparse
 import json
@@ -33,10 +34,12 @@ CASES = [
 ]
 
 
-def child(mode, scenario, out, sets):
+def child(mode, scenario, out, sets, traced=False):
     """One run into ``out``; prints {"wall": s, "cpu": s, "rss": bytes} as JSON (cpu: the
-    process's user + system time, what a loaded machine moves least)."""
+    process's user + system time, what a loaded machine moves least); traced: the peak
+    of the memory tracemalloc sees (numpy's buffers), "traced" [B], instead."""
     import resource
+    import tracemalloc
 
     import numpy as np
 
@@ -55,6 +58,8 @@ def child(mode, scenario, out, sets):
             self.model.corrupt(th, dv, mth, mdv)
             return out[:0] if out is not None else np.empty((0, 6))
 
+    if traced:
+        tracemalloc.start()
     t0 = time.perf_counter()
     with DatasetWriter(out, sc, force=True, imu=sc.output.imu) as w:
         sink = w.sink
@@ -78,12 +83,14 @@ def child(mode, scenario, out, sets):
     wall = time.perf_counter() - t0
     use = resource.getrusage(resource.RUSAGE_SELF)
     print(json.dumps({"wall": wall, "cpu": use.ru_utime + use.ru_stime,
-                      "rss": use.ru_maxrss * 1024}))
+                      "rss": use.ru_maxrss * 1024,
+                      "traced": tracemalloc.get_traced_memory()[1] if traced else None}))
 
 
-def _run(mode, scenario, out, sets):
+def _run(mode, scenario, out, sets, traced=False):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    r = subprocess.run([sys.executable, "-m", "tools.imu_errors_cost", "--child", mode,
+    r = subprocess.run([sys.executable, "-m", "tools.imu_errors_cost",
+                        "--traced-child" if traced else "--child", mode,
                         scenario, str(out), *sets], cwd=ROOT, env=env, capture_output=True,
                        text=True, check=True)
     return json.loads(r.stdout.strip().splitlines()[-1])
@@ -138,14 +145,29 @@ def section(repeat=3):
                   f"{'the same bits' if same else 'DIFFER'}")
 
 
+def traced_section():
+    """The numpy memory (tracemalloc's peak) of the paper run at 100 Hz output, 12 and 36
+    min, with and without the group: the buffers of the biases in flight, and that they
+    do not grow with the run."""
+    print("   numpy memory at 100 Hz output (tracemalloc peak), paper run:")
+    with tempfile.TemporaryDirectory() as tmp:
+        for minutes in (12, 36):
+            sets = [f"duration={minutes} min", "output.rate=100 Hz"]
+            got = {mode: _run(mode, "scenarios/paper-3.1-rotating.yaml", Path(tmp) / "m.h5",
+                              sets, traced=True)["traced"] for mode in ("with", "without")}
+            print(f"   {minutes:>3} min: with {got['with'] / 1e6:.1f} MB, without "
+                  f"{got['without'] / 1e6:.1f} MB")
+
+
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
-    if argv and argv[0] == "--child":
-        child(argv[1], argv[2], argv[3], argv[4:])
+    if argv and argv[0] in ("--child", "--traced-child"):
+        child(argv[1], argv[2], argv[3], argv[4:], traced=argv[0] == "--traced-child")
         return 0
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--repeat", type=int, default=3)
     section(p.parse_args(argv).repeat)
+    traced_section()
     return 0
 
 
