@@ -23,9 +23,10 @@ Prints, measured in this run (the machine is noisy, so ratios are what count):
    throughput of ``rins sweep`` on 1 and 2 local workers (``sweep``); 10. the batched
    Monte Carlo kernel beside the single-trajectory one (``batch``, tools.bench_batch);
    11. truth generation from a logged trajectory and ``rins mechanize`` (``logged``,
-   tools.bench_logged).
+   tools.bench_logged); 12. what ``/truth/imu_errors`` costs a run in time, peak RSS and
+   file size (``imu_errors``, tools.imu_errors_cost).
 
-One module of some 540 lines: the sections share the C reference, the increments and the
+One module of some 590 lines: the sections share the C reference, the increments and the
 child-process measurements, and each is a function that ``--skip`` names.
 """
 import argparse
@@ -436,7 +437,7 @@ def section_dataset():
                 rows = f["error/t"].shape[0]
                 if label.startswith("60 h, 1 Hz"):
                     data = [f[g][k][()] for g in ("truth", "nav", "error") for k in f[g]
-                            if f[g][k].dtype.kind == "f"]
+                            if isinstance(f[g][k], h5py.Dataset) and f[g][k].dtype.kind == "f"]
             print(f"   {label:<22}{rows:>10}{wall:>10.2f}{rss:>15.0f}{size:>11.1f}")
         raw = sum(a.nbytes for a in data) / 2**20
         table = _compression_table(data, Path(tmp) / "c.h5")
@@ -562,7 +563,8 @@ def main(argv=None):
     p.add_argument("--hours", type=float, default=10.0, help="kernel section length [h]")
     p.add_argument("--skip", default="", help="comma list of sections to skip: "
                                               "kernel,e2e,peer,generation,run,dataset,"
-                                              "sensors,checks,sweep,batch,logged,filter")
+                                              "sensors,checks,sweep,batch,logged,"
+                                              "imu_errors,filter")
     a = p.parse_args(argv)
     skip = set(a.skip.split(","))
     lib = exe = None
@@ -595,6 +597,9 @@ def main(argv=None):
     if "logged" not in skip:
         from tools.bench_logged import section_logged
         section_logged()
+    if "imu_errors" not in skip:
+        from tools.imu_errors_cost import section as section_imu_errors
+        section_imu_errors()
     if "filter" not in skip:
         section_filter()
 

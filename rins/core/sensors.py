@@ -287,3 +287,19 @@ def accel_calibration_terms(dtheta, dv, dt, K2, R, w_prev, out_dv):
                 else:
                     out_dv[i, 2] += (w2 * wr - ww * r2) * dt + (d0 * r1 - d1 * r0)
             w_prev[0], w_prev[1], w_prev[2] = w0, w1, w2
+
+
+@njit(cache=True, nogil=True)
+def bias_integrals(P, S, rng, flags, out_dtheta, out_dv):
+    """The Markov and random-walk terms alone, per sample: ``out_*`` set to zero, then
+    what ``apply_stochastic`` adds to its outputs for them (the same ``_markov`` on the
+    same states, flags as there), S and rng advanced as it advances them.
+
+    Run on copies of S and rng taken before ``apply_stochastic`` runs on the same
+    samples, it gives the integral over each sample of the bias states that corrupted it
+    ([rad] gyros, [m/s] accelerometers; IMU frame s), from the same draws: the truth of
+    those states read, not drawn again. Samples in chunks of any size give the same."""
+    out_dtheta[:] = 0.0
+    out_dv[:] = 0.0
+    if flags[4] or flags[5] or flags[6] or flags[7]:
+        _markov(out_dtheta, out_dv, P, S, rng, flags[4:6], flags[6:8])

@@ -59,7 +59,7 @@ def test_every_group_reads_back_to_the_dataset(car):
     path, out = car
     names = sorted(p.name for p in out.iterdir())
     assert names == ["aiding-gnss.csv", "error.csv", "imu.csv", "nav-table.csv", "nav.csv",
-                     "scenario.yaml", "truth-table.csv", "truth.csv"]
+                     "scenario.yaml", "truth-imu_errors.csv", "truth-table.csv", "truth.csv"]
     deg = math.pi / 180
     for g in ("truth", "nav"):
         d = group(path, g)
@@ -135,7 +135,7 @@ def test_truth_read_back_as_a_logged_trajectory_closes(tmp_path):
                                                     "imu.preset=none"], imu=False)
     ex.export_dataset(tmp_path / "ship.h5", tmp_path / "out", groups=("truth",))
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [
-        "scenario.yaml", "truth-table.csv", "truth.csv"]
+        "scenario.yaml", "truth-imu_errors.csv", "truth-table.csv", "truth.csv"]
     truth = group(tmp_path / "ship.h5", "truth")
     log = read_trajectory(tmp_path / "out" / "truth.csv")
     np.testing.assert_allclose(log.lat0 + log.dlat, truth["lat"], rtol=1e-15, atol=0)
