@@ -109,6 +109,12 @@ def main(args):
             print(f"  no /truth: final heading 1-sigma {np.degrees(s['phi'][-1, 2]) * 60:.4g} "
                   f"arcmin, horizontal 1-sigma "
                   f"{np.hypot(s['north'][-1], s['east'][-1]):.4g} m")
+        z = result.bias_errors()
+        if z is not None:
+            # against the dataset's /truth/imu_errors: |z| < 3 on a consistent filter
+            print("  final bias error / sigma: gyro " +
+                  " ".join(f"{v:+.2f}" for v in z["gyro_bias"][-1]) + ", accel " +
+                  " ".join(f"{v:+.2f}" for v in z["accel_bias"][-1]) + " (x y z)")
         learned = result.learned()
         print("  sigma below half its prior: " + (", ".join(f"{k} {a}" for k, a in learned)
                                                   or "no sensor error state"))

@@ -139,7 +139,9 @@ class FilterResult:
     the sequential scalar updates give as the sum of nu^2 / S); aiding_streams: every
     stream of the input file ({sensor: block}), copied into ESTIMATE.h5. A file without
     /truth gives truth and error {} and nees None. alignment: ``alignment.report`` of an
-    aligned start ({} for a start from the truth)."""
+    aligned start ({} for a start from the truth). imu_errors: the input's
+    /truth/imu_errors ({gyro_bias [rad/s], accel_bias [m/s^2]: (N, 3)}, IMU frame, the
+    rows of /estimate), None without it."""
     scenario: object
     t: np.ndarray
     truth: dict
@@ -155,6 +157,16 @@ class FilterResult:
     innovation: dict = field(default_factory=dict)
     aiding_streams: dict = field(default_factory=dict)
     prior: dict = field(default_factory=dict)
+    imu_errors: dict = None
+
+    def bias_errors(self):
+        """{gyro_bias, accel_bias: (N, 3)} the bias estimates minus the dataset's true
+        biases (/truth/imu_errors, the same units and frame) over the filter's 1-sigma;
+        None when the input has no /truth/imu_errors."""
+        if self.imu_errors is None:
+            return None
+        return {k: (self.estimate[k] - self.imu_errors[k]) / self.sigma[k]
+                for k in ("gyro_bias", "accel_bias")}
     alignment: dict = field(default_factory=dict)
 
     def learned(self):
@@ -216,6 +228,9 @@ def _read_dataset(path, aiding):
             for k in STATE_NAMES:
                 truth[k] = h.read(f"/truth/{k}", "f8", (n_out,) + ((_WIDTH[k],) if k in
                                                                     _WIDTH else ()))
+            if h.has("/truth/imu_errors"):      # the sensor biases that corrupted /imu
+                truth["imu_errors"] = {k: h.read(f"/truth/imu_errors/{k}", "f8", (n_out, 3))
+                                       for k in ("gyro_bias", "accel_bias")}
     except BaseException:
         h.close()
         raise
@@ -738,7 +753,9 @@ def _result(sc, truth_d, q_b_n_true, rows, sig, P_nav, est_g, est_a, var_g, var_
     estimate = {"gyro_bias": est_g, "accel_bias": est_a, **est_sensor}
     for name, i in extra.items():
         sigma[name] = sig[:, i]
-    truth_out = {} if truth_d is None else {k: v for k, v in truth_d.items() if k != "t"}
+    truth_out = {} if truth_d is None else {k: v for k, v in truth_d.items()
+                                            if k not in ("t", "imu_errors")}
     return FilterResult(sc, t, truth_out, nav_out, error,
                         sigma, estimate, nees, keep.shape[0],
-                        aiding, updates, names)
+                        aiding, updates, names,
+                        imu_errors=None if truth_d is None else truth_d.get("imu_errors"))

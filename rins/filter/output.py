@@ -92,7 +92,8 @@ def write_estimate(path, result, *, force=False, before_commit=None, dataset="")
     w.before_commit = before_commit
     with w:
         if result.error:
-            w.sink(OutputBlock(0, result.t, result.truth, result.nav, result.error))
+            w.sink(OutputBlock(0, result.t, result.truth, result.nav, result.error,
+                               imu_errors=result.imu_errors))
         else:
             _nav_only(w, result)
         if sc.aiding is not None:
