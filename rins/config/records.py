@@ -257,6 +257,7 @@ class Scenario(_Record):
     output: Output
     seed: int
     aiding: object = None       # rins.config.records.Aiding (the aiding block), or None
+    filter: object = None       # the filter block (rins.config.filter.FilterConfig), or None
     sweep: object = None        # the sweep block (rins.config.sweep), or None
     text: str = field(default="", compare=False, repr=False)
     source: str = field(default="<string>", compare=False)

@@ -27,6 +27,7 @@ from .aiding import check_baro_samples, check_fixed_channel, read_aiding, read_b
 from .records import (Attitude, Earth, Imu, InitialErrors, Navigation, Output, Scenario,
                       SensorErrors, Site, TrajectoryConfig, TurntableConfig)
 from .schema import (_MISSING, REQUIRED, SCHEMA, _allowed, _check_keys, _convert, _expected)
+from .filter import read_filter
 from .sweep import read_sweep
 from .segments import check_segments
 from .units import KINDS
@@ -288,6 +289,7 @@ def _build(raw, source, read_log=None):
         seg["type"] == "static" for seg in trajectory.segments))
     aiding = read_aiding(r, imu_rate, duration, standstill)
     baro_tau = read_baro_channel(r, vertical, aiding)
+    filter_block = read_filter(r, aiding)
     sweep = read_sweep(r, raw or {}, lambda b, o: _build(apply_overrides(b, o), source, read_log))
 
     # whole numbers of samples and of output intervals: the runner steps in integers
@@ -325,7 +327,7 @@ def _build(raw, source, read_log=None):
                             baro_tau)
     return Scenario(name, duration, imu_rate, Earth(model, radius, gravity), site, attitude,
                     turntable, trajectory, imu, navigation, output, seed, aiding=aiding,
-                    sweep=sweep, text=text, source=source)
+                    filter=filter_block, sweep=sweep, text=text, source=source)
 
 
 def _read_imu(r):

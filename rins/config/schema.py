@@ -10,6 +10,7 @@ from ..exceptions import ScenarioError
 from ..sensors.presets import NAMES as GRADE_NAMES
 from ..sensors.processes import MODELS
 from ..truth.schemes import PRESETS
+from .filter import Spec as _FilterSpec, convert as _filter_convert, specs as _filter_specs
 from .records import _frozen_array
 from .units import describe, parse_quantity
 
@@ -28,6 +29,49 @@ class Leaf:
     axes: str = "x, y, z"
     note: str = ""
     example: str = ""
+
+
+class _FilterSection(dict):
+    """The keys of the ``filter`` block (``rins.config.filter``), made on first use from
+    the fields of ``rins.filter.kalman.FilterOptions``: importing the filter costs some
+    0.3 s, which a scenario without the block does not pay. A dict that fills itself the
+    first time it is looked into."""
+
+    def _fill(self):
+        if not dict.__len__(self):
+            dict.update(self, {k: Leaf(s, s.default) for k, s in _filter_specs().items()})
+
+    def __getitem__(self, key):
+        self._fill()
+        return dict.__getitem__(self, key)
+
+    def __contains__(self, key):
+        self._fill()
+        return dict.__contains__(self, key)
+
+    def __iter__(self):
+        self._fill()
+        return dict.__iter__(self)
+
+    def __len__(self):
+        self._fill()
+        return dict.__len__(self)
+
+    def get(self, key, default=None):
+        self._fill()
+        return dict.get(self, key, default)
+
+    def keys(self):
+        self._fill()
+        return dict.keys(self)
+
+    def items(self):
+        self._fill()
+        return dict.items(self)
+
+    def values(self):
+        self._fill()
+        return dict.values(self)
 
 
 def _vec(kind, default, axes="x, y, z"):
@@ -126,6 +170,8 @@ SCHEMA = {
         "position": {"rate": Leaf("frequency", "1 Hz"),
                      "noise": _vec("length", "0.1 m", "E, N, U")},
     },
+    # the options of the filter that rins sweep runs on every run (rins.config.filter)
+    "filter": _FilterSection(),
     # a grid of scenario values x Monte Carlo runs (rins.config.sweep reads it; rins sweep)
     "sweep": {"grid": Leaf("sweep_grid", {}), "runs": Leaf("sweep_runs", 1)},
 }
@@ -165,6 +211,8 @@ def _expected(leaf):
     """Message text for what ``leaf`` accepts."""
     if isinstance(leaf.kind, tuple):
         return f"one of: {', '.join(leaf.kind)}{leaf.note}"
+    if isinstance(leaf.kind, _FilterSpec):
+        return f"a filter option written as its default is ({leaf.kind.default})"
     text = {"name": "a non-empty string", "bool": "true or false",
             "path": "a file path (CSV or HDF5 log, docs/motion.md)",
             "seed": "an integer >= 0 (below 2**63)", "count": "an integer from 1 to 4 or auto",
@@ -189,6 +237,8 @@ def _expected(leaf):
 def _convert(leaf, value, key):
     """The SI / Python value of one leaf, or ScenarioError."""
     kind = leaf.kind
+    if isinstance(kind, _FilterSpec):
+        return _filter_convert(kind, value, key)
     if isinstance(kind, tuple):
         if not isinstance(value, str) or value not in kind:
             raise ScenarioError(key, value, _expected(leaf))

@@ -6,7 +6,9 @@ crash) computes only its missing runs when the same command is given again.
                                        scenario text and of the --series flag, run count
     SWEEP.h5.partial/scenario.yaml     that text, for a reader
     SWEEP.h5.partial/run-<run>.npz     the run's summary row (SI), status and, with
-                                       --series, its error series (numpy .npz, lossless)
+                                       --series, its error series (numpy .npz, lossless);
+                                       a filter run's per-epoch series always
+                                       (``series.filter.*``)
 
 Every file is written to a temporary name in the folder and renamed when complete, so
 the folder only ever holds whole runs. The final SWEEP.h5 is assembled from these files
@@ -111,7 +113,9 @@ class Journal:
         """Whether run file ``path`` holds series (None: unreadable)."""
         try:
             with np.load(path) as z:
-                return any(k.startswith(PREFIX) for k in z.files)
+                # a filter run's own series (``filter.``) are there with or without it
+                return any(k.startswith(PREFIX) and not k.startswith(PREFIX + "filter.")
+                           for k in z.files)
         except Exception:           # a damaged file: numpy and zipfile raise many types
             return None
 

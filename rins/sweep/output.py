@@ -38,8 +38,10 @@ import h5py
 import numpy as np
 
 from ..dataset import share
+from .filtered import FILTER_SERIES, PREFIX as FILTER_PREFIX, filter_columns
 from .runner import ROW_COLUMNS, SERIES
-from .stats import LINEAR, STATS, linear_final, linear_sigma, not_modelled, per_point, spread
+from .stats import (LINEAR, NIS_SERIES, STATS, filter_stats, linear_final, linear_sigma,
+                    not_modelled, per_point, spread)
 
 FORMAT = "rins-sweep 1"
 SERIES_UNITS = {"phi": "rad", "dv": "m/s", "dlat": "rad", "dlon": "rad", "dh": "m",
@@ -113,15 +115,24 @@ def assemble(out, sc, journal, force=False, before_commit=None):
     n, P = sw.n_runs, sw.n_points
     runs = np.arange(n)
     point, k = runs // sw.runs, runs % sw.runs
-    rows, statuses, series = [], [], {}
+    streams = sc.filter.streams(sc.aiding) if sc.filter is not None else ()
+    layout = row_layout(sc)
+    rows, statuses, series, filtered = [], [], {}, {}
     for run in range(n):
         row, ser, status = journal.read(run)
         rows.append(row)
         statuses.append(status)
         if ser is not None:
-            series[run] = ser
+            err = {q: v for q, v in ser.items() if not q.startswith(FILTER_PREFIX)}
+            if err:
+                series[run] = err
+            if len(err) < len(ser):
+                filtered[run] = {q[len(FILTER_PREFIX):]: v for q, v in ser.items()
+                                 if q.startswith(FILTER_PREFIX)}
     ok = np.array([s == "" for s in statuses])
-    columns = {c: np.array([r[c] for r in rows], dtype=float) for c in ROW_COLUMNS}
+    # a run that failed before its filter (a grid point's error) has no filter columns
+    columns = {c: np.array([r.get(c, np.full(shape, np.nan)) for r in rows], dtype=float)
+               for c, (shape, _, _) in layout.items()}
     point_sc = [_point_or_none(point_scenario, sc, p) for p in range(P)]
     if out.exists() and not force:
         raise FileExistsError(f"output '{out}' exists; pass force=True to overwrite it")
@@ -134,6 +145,8 @@ def assemble(out, sc, journal, force=False, before_commit=None):
             a["seed"], a["rins_version"], a["runs"], a["points"] = sc.seed, __version__, n, P
             a["runs_per_point"], a["keys"] = sw.runs, json.dumps(list(sw.keys))
             a["series"], a["conventions"] = bool(series), CONVENTIONS
+            a["filter"] = sc.filter is not None
+            a["filter_streams"] = json.dumps(list(streams))
             s = f.create_group("summary", track_order=True)
             _ds(s, "run", runs, "", DESCRIPTIONS["run"])
             _ds(s, "point", point, "", DESCRIPTIONS["point"])
@@ -148,16 +161,16 @@ def assemble(out, sc, journal, force=False, before_commit=None):
                 d.attrs["written"] = json.dumps(list(sw.written[j]))
                 _ds(st, key, _key_column(sw.values[j], idx), _key_units(key),
                     f"swept key {key} at each grid point (SI)")
-            for c, (_, unit) in ROW_COLUMNS.items():
-                _ds(s, c, columns[c], unit, DESCRIPTIONS[c])
+            for c, (_, unit, what) in layout.items():
+                _ds(s, c, columns[c], unit, what)
             _ds(s, "status", np.array(statuses, dtype=np.str_), "", DESCRIPTIONS["status"])
             spreads, n_ok = per_point(columns, point, ok, P)
             _ds(st, "n", n_ok, "", "successful runs per grid point")
             for c, stats in spreads.items():
                 g = st.create_group(c, track_order=True)
                 for name in STATS:
-                    _ds(g, name, stats[name], ROW_COLUMNS[c][1], f"{name} of {c} over the "
-                                                                 "runs of each grid point")
+                    _ds(g, name, stats[name], layout[c][1], f"{name} of {c} over the "
+                                                            "runs of each grid point")
             lin, reasons = linear_final(point_sc)
             g = st.create_group("linear", track_order=True)
             g.attrs["reason"] = json.dumps(reasons)
@@ -168,6 +181,8 @@ def assemble(out, sc, journal, force=False, before_commit=None):
                                                   "(rins.theory.stochastic)")
             if series:
                 _write_series(f, series, point, ok, point_sc)
+            if sc.filter is not None:
+                _write_filter(f, filtered, point, ok, P, streams)
         if before_commit is not None:
             before_commit()
         share(tmp)
@@ -182,6 +197,52 @@ def assemble(out, sc, journal, force=False, before_commit=None):
         Path(tmp).unlink(missing_ok=True)
         raise
     return out
+
+
+def row_layout(sc):
+    """{summary column: (shape per run, unit, description)} of sweep scenario ``sc``: the
+    columns of every sweep, and a filter sweep's (``rins.sweep.filtered``)."""
+    out = {c: (shape, unit, DESCRIPTIONS[c]) for c, (shape, unit) in ROW_COLUMNS.items()}
+    if sc.filter is not None:
+        out.update(filter_columns(sc.filter.streams(sc.aiding)))
+    return out
+
+
+def _write_filter(f, filtered, point, ok, n_points, streams):
+    """/runs/<run>/filter: each run's per-epoch filter series; /stats/filter/<p>: the
+    average NEES of the point's successful runs per output row with the 95 % band of a
+    K-run average, and the average NIS of each stream per epoch with its band."""
+    r = f.require_group("runs")
+    for run in sorted(filtered):
+        g = r.require_group(str(run)).create_group("filter", track_order=True)
+        ser = filtered[run]
+        for q, (unit, what) in FILTER_SERIES.items():
+            _ds(g, q, ser[q], unit, what, compression="gzip", shuffle=True)
+        for sensor in streams:
+            gs = g.create_group(f"nis/{sensor}", track_order=True)
+            for q, (unit, what) in NIS_SERIES.items():
+                _ds(gs, q, ser[f"nis.{sensor}.{q}"], unit, what, compression="gzip",
+                    shuffle=True)
+    st = f.create_group("stats/filter", track_order=True)
+    for p in range(n_points):
+        members = [run for run in sorted(filtered) if point[run] == p and ok[run]]
+        g = st.create_group(str(p), track_order=True)
+        if not members:
+            continue
+        fs = filter_stats([filtered[run] for run in members], streams)
+        _ds(g, "t", fs["t"], "s", "output times")
+        gn = g.create_group("nees", track_order=True)
+        gn.attrs["runs"], gn.attrs["dof"] = fs["runs"], fs["dof"]
+        gn.attrs["inside"] = fs["inside"]
+        _ds(gn, "mean", fs["nees"], "1", "NEES averaged over the runs at each output row")
+        _ds(gn, "band", fs["band"], "1", "two-sided 95 % band of a K-run average NEES, "
+                                         "chi2.ppf([0.025, 0.975], K dof) / K")
+        for sensor, d in fs["nis"].items():
+            gs = g.create_group(f"nis/{sensor}", track_order=True)
+            _ds(gs, "t", d["t"], "s", "epoch times")
+            _ds(gs, "mean", d["mean"], "1", "NIS averaged over the runs at each epoch")
+            _ds(gs, "lo", d["lo"], "1", "lower end of the 95 % band of that average")
+            _ds(gs, "hi", d["hi"], "1", "upper end of the 95 % band of that average")
 
 
 def _write_series(f, series, point, ok, point_sc):
@@ -274,6 +335,7 @@ def read(path):
                                              (T,) + _SERIES_TAILS.get(q, ()))
                                    for q in h.group(gp + "/linear") if q in SERIES}
                 series_stats[int(p)] = d
+        filter_stats = _read_filter(h, attrs, n, P, summary, stats)
         units = {k: h.attr(f"/summary/{k}", "units", required=False, default="")
                  for k in h.group("/summary")}
         written = {}
@@ -283,7 +345,57 @@ def read(path):
                 h.fail(f"/summary/{k}@written", "a JSON list of the values as written")
             written[k] = w
     return {"attrs": attrs, "summary": summary, "stats": stats, "linear": linear,
-            "series_stats": series_stats, "units": units, "written": written}
+            "series_stats": series_stats, "units": units, "written": written,
+            "filter_stats": filter_stats}
+
+
+def _read_filter(h, attrs, n, P, summary, stats):
+    """A filter sweep's columns (into ``summary`` and ``stats``) and {point: its
+    /stats/filter figures}; {} for a sweep without a filter."""
+    if not attrs.get("filter", False):
+        return {}
+    streams = _json(h, "/", "filter_streams")
+    if not isinstance(streams, list) or not all(isinstance(x, str) for x in streams):
+        h.fail("/@filter_streams", "a JSON list of the fused streams")
+    attrs["filter_streams"] = streams
+    for c, (tail, _, _) in filter_columns(streams).items():
+        summary[c] = h.read(f"/summary/{c}", "float", (n,) + tail)
+        stats[c] = {s: h.read(f"/stats/{c}/{s}", "float", (P,) + tail) for s in STATS}
+    out = {}
+    for p in range(P):
+        gp = f"/stats/filter/{p}"
+        if not h.has(gp + "/t"):
+            continue
+        T = h.dataset(gp + "/t", "float", (None,)).shape[0]
+        d = {"t": h.read(gp + "/t", "float", (T,)),
+             "nees": h.read(gp + "/nees/mean", "float", (T,)),
+             "band": h.read(gp + "/nees/band", "float", (2,)),
+             "runs": int(h.attr(gp + "/nees", "runs", "int")),
+             "dof": int(h.attr(gp + "/nees", "dof", "int")),
+             "inside": float(h.attr(gp + "/nees", "inside", "float")), "nis": {}}
+        for sensor in streams:
+            gs = f"{gp}/nis/{sensor}"
+            if h.has(gs + "/t"):
+                E = h.dataset(gs + "/t", "float", (None,)).shape[0]
+                d["nis"][sensor] = {q: h.read(f"{gs}/{q}", "float", (E,))
+                                    for q in ("t", "mean", "lo", "hi")}
+        out[p] = d
+    return out
+
+
+def read_filter_runs(path, runs):
+    """{run: {FILTER_SERIES name: array}} of a filter sweep's runs ``runs`` (those with
+    a /runs/<run>/filter group), read through the guarded reader."""
+    from ..io.hdf5 import open_hdf5
+    out = {}
+    with open_hdf5(path) as h:
+        for run in runs:
+            g = f"/runs/{int(run)}/filter"
+            if not h.has(g + "/t"):
+                continue
+            T = h.dataset(g + "/t", "float", (None,)).shape[0]
+            out[int(run)] = {q: h.read(f"{g}/{q}", "float", (T,)) for q in FILTER_SERIES}
+    return out
 
 
 def _json(h, path, name):

@@ -48,11 +48,17 @@ def run_one(scenario, seed=None, series=False):
     """(row, series) of one run of ``scenario`` (a Scenario without sweep block), with
     ``seed`` replacing its seed when given. row: ROW_COLUMNS as floats / (3,) arrays;
     series: None, or {"t": [s], SERIES...} float64 arrays. Raises what the run raises
-    (a non-finite result as ``NonFiniteResult``)."""
+    (a non-finite result as ``NonFiniteResult``). A scenario with a filter block is
+    filtered (``rins.sweep.filtered.run_filtered``): its row has the filter's columns
+    too, its series the filter's per-epoch series, always, under ``filter.``."""
     from ..config.sweep import with_seed
+    sc = scenario if seed is None else with_seed(scenario, seed)
+    if sc.filter is not None:
+        # a filter sweep: the run filtered (rins.sweep.filtered), its row and series
+        from .filtered import run_filtered
+        return run_filtered(sc, sc.filter.streams(sc.aiding), SERIES if series else ())
     from ..report import check_result
     from ..simulation import simulate
-    sc = scenario if seed is None else with_seed(scenario, seed)
     res = simulate(sc, threads=1, read_ahead=False)
     check_result(res)
     e = res.error
@@ -211,10 +217,16 @@ def _local(sc, runs, series, workers):
         if not finished:
             # an interrupt: a run in progress is not waited for, its worker is stopped
             # (ProcessPoolExecutor has no public way before Python 3.14)
+            killed = []
             for proc in list((getattr(pool, "_processes", None) or {}).values()):
                 if proc.is_alive():
                     proc.kill()
+                    killed.append(proc.pid)
         pool.shutdown(wait=True, cancel_futures=True)
+        if not finished and sc.filter is not None:
+            # a filter run's dataset, in a folder its killed worker could not remove
+            from .filtered import remove_temporaries
+            remove_temporaries(killed)
 
 
 def connect(scheduler):

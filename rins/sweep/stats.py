@@ -57,6 +57,54 @@ def per_point(columns, point, ok, n_points):
     return out, n
 
 
+#: a stream's per-epoch NIS series of a filter run: name -> (units, description)
+NIS_SERIES = {"t": ("s", "epoch times"),
+              "nis": ("1", "normalised innovation squared of the epoch"),
+              "dof": ("1", "scalar updates of the epoch (the NIS's degrees of freedom)")}
+#: the two-sided band of an average of chi-square variables: its probability
+BAND = 0.95
+
+
+def average_band(runs, dof):
+    """The two-sided ``BAND`` band [lo, hi] of the average of ``runs`` independent
+    chi-square variables of ``dof`` degrees of freedom each (their sum is chi-square with
+    runs * dof): the quantiles (1 -+ BAND) / 2 of that sum over ``runs``, from the
+    inverse of the regularised lower incomplete gamma function (chi2 quantile q of k
+    degrees of freedom = 2 gammaincinv(k / 2, q)). ``dof`` may be an array (one band
+    per element: (..., 2))."""
+    from scipy.special import gammaincinv
+    k = np.asarray(dof, dtype=float) * runs
+    q = np.array([(1 - BAND) / 2, (1 + BAND) / 2])
+    return 2.0 * gammaincinv(k[..., None] / 2.0, q) / runs
+
+
+def filter_stats(runs, streams):
+    """The filter figures of a grid point from its successful runs' filter series
+    (``rins.sweep.filtered``: {"t", "nees", ..., "nis.<sensor>.t", ...} each): {"t",
+    "nees" (the average over the runs at each output row), "runs" (K), "dof", "band"
+    ([lo, hi] of a K-run average), "inside" (the share of the rows after t = 0 whose
+    average is in the band), "nis": {sensor: {"t", "mean", "lo", "hi"} per epoch}}."""
+    K = len(runs)
+    t = runs[0]["t"]
+    dof = int(round(float(runs[0]["nees_dof"][0])))
+    nees = np.mean(np.stack([r["nees"] for r in runs]), axis=0)
+    out = {"t": t, "nees": nees, "runs": K}
+    out["dof"] = dof
+    band = average_band(K, dof)
+    out["band"] = band
+    out["inside"] = float(np.mean((nees[1:] >= band[0]) & (nees[1:] <= band[1]))) \
+        if nees.shape[0] > 1 else float("nan")
+    out["nis"] = {}
+    for sensor in streams:
+        ts = [r[f"nis.{sensor}.t"] for r in runs]
+        if not ts[0].shape[0] or any(x.shape != ts[0].shape for x in ts):
+            continue
+        mean = np.mean(np.stack([r[f"nis.{sensor}.nis"] for r in runs]), axis=0)
+        b = average_band(K, runs[0][f"nis.{sensor}.dof"])
+        out["nis"][sensor] = {"t": ts[0], "mean": mean, "lo": b[:, 0], "hi": b[:, 1]}
+    return out
+
+
 def not_modelled(sc):
     """The random sensor terms of ``sc`` that the linear covariance leaves out."""
     out = []
@@ -156,11 +204,52 @@ def format_summary(data):
             if sig is not None and sig == sig:
                 cells += f"{sig * factor:>12.4g}{vals[1] / sig if sig else float('nan'):>9.3f}"
             lines.append(f"  {label:<18}{unit:>7}{cells}")
+        if a.get("filter", False):
+            lines += _filter_lines(data, p)
     failed = [(int(r), s) for r, s in zip(data["summary"]["run"], status) if s]
     if failed:
         lines.append("")
         lines.append(f"{len(failed)} run(s) failed; first: run {failed[0][0]}: {failed[0][1]}")
     return "\n".join(lines)
+
+
+def _filter_lines(data, p):
+    """The filter figures of grid point ``p`` of a filter sweep, for ``format_summary``."""
+    from .filtered import BIAS_SETTLE
+    summ, fs = data["summary"], data["filter_stats"].get(p)
+    streams = data["attrs"]["filter_streams"]
+    ok = (np.asarray(summ["point"]) == p) & np.array([x == "" for x in summ["status"]])
+    out = [f"  filter on every run, fusing {', '.join(streams)}:"]
+    if fs is None:
+        return out + ["    no run of this point succeeded"]
+    lo, hi = fs["band"]
+    out.append(f"    average NEES of the {fs['runs']} runs ({fs['dof']} states), over the "
+               f"rows after t = 0: {np.mean(fs['nees'][1:]):.3f}; 95 % band of a "
+               f"{fs['runs']}-run average [{lo:.3f}, {hi:.3f}]; rows inside it: "
+               f"{100 * fs['inside']:.1f} %")
+    for sensor in streams:
+        v = summ[f"nis_{sensor}"][ok]
+        out.append(f"    mean NIS per scalar update, {sensor}: {np.mean(v):.3f} (runs from "
+                   f"{np.min(v):.3f} to {np.max(v):.3f}; 1 for a consistent filter)")
+    inside = summ["outage_inside"][ok]
+    if np.isfinite(inside).any():
+        out.append(f"    GNSS outage: {int(np.sum(inside == 1.0))} of {int(ok.sum())} runs "
+                   "with the horizontal error within 3 sigma at every outage row (rows "
+                   f"inside over the runs: {100 * np.mean(inside):.1f} %; largest error / "
+                   f"sigma {np.max(summ['outage_peak_ratio'][ok]):.2f})")
+    else:
+        out.append("    GNSS outage: n/a (no outage)")
+    for k, what in (("gyro_bias", "gyro"), ("accel_bias", "accelerometer")):
+        v = summ[f"{k}_inside"][ok]
+        if np.isfinite(v).all() and v.size:
+            m = 100 * np.mean(v, axis=0)
+            out.append(f"    {what} bias estimate - truth within 3 sigma after "
+                       f"{BIAS_SETTLE:g} s, x, y, z: " + ", ".join(f"{x:.1f}" for x in m)
+                       + f" % of the rows (the worst run's worst axis {100 * v.min():.1f} %)")
+        else:
+            out.append(f"    {what} bias estimate - truth: n/a (no /truth/imu_errors in the "
+                       f"runs' datasets, or no row after {BIAS_SETTLE:g} s)")
+    return out
 
 
 def _point_indices(data, p):

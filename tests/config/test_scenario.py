@@ -389,8 +389,8 @@ def test_exact_scenarios():
 def test_schema_covers_the_documented_top_level_keys():
     assert list(SCHEMA) == ["name", "duration", "imu_rate", "earth", "site", "attitude",
                             "turntable", "trajectory", "imu", "navigation", "output", "seed",
-                            "aiding", "sweep"]
-    assert [f.name for f in dataclasses.fields(Scenario)][:14] == list(SCHEMA)
+                            "aiding", "filter", "sweep"]
+    assert [f.name for f in dataclasses.fields(Scenario)][:15] == list(SCHEMA)
 
 
 def test_turntable_schemes_and_mechanism_keys():
