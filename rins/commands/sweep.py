@@ -4,8 +4,9 @@
                [--series] [--force] [--set KEY=VALUE ...] [-q]
     rins sweep SWEEP.h5 --summary
 
-The output defaults to ``results/<name>-sweep.h5``. Finished runs are journaled in
-``SWEEP.h5.partial/`` (``rins.sweep.journal``); a sweep stopped by a signal exits 128 + n
+The output defaults to ``results/<name>-sweep.h5``. A scenario with a ``filter:`` block
+runs the filter on every run (``rins.sweep.filtered``, docs/sweep.md). Finished runs are
+journaled in ``SWEEP.h5.partial/`` (``rins.sweep.journal``); a sweep stopped by a signal exits 128 + n
 with one line saying how many runs are kept, and the same command computes only the
 others. Bad input (scenario, options, an unreachable scheduler) is one ``rins: error:``
 line and exit 2; a lost worker exits 1 (resumable).
@@ -96,7 +97,10 @@ def _sweep(args, sc, client):
     n = sc.sweep.n_runs
     from .resources import estimate_sweep
     workers = 1 if client is not None else min(args.workers or os.cpu_count() or 1, n)
-    base.check_budget(estimate_sweep(sc, n, args.series, workers), out, args,
+    est = estimate_sweep(sc, n, args.series, workers)
+    if sc.filter is not None:
+        est = _with_filter(est, sc, n, workers)
+    base.check_budget(est, out, args,
                       "fewer runs or grid points, a shorter duration or no --series")
     base.make_folders(missing)
     jr = _journal.Journal(out, sc.text, args.series, n)
@@ -108,6 +112,28 @@ def _sweep(args, sc, client):
         return _run_journaled(args, sc, client, out, jr, done)
     finally:
         jr.close()
+
+
+#: scalar rows of one epoch of each aiding sensor (those of ``rins filter``'s estimate: a
+#: command does not import another's module)
+FILTER_ROWS = {"gnss": 6, "baro": 1, "odometer": 1, "zupt": 3, "position": 3}
+
+
+def _with_filter(est, sc, runs, workers):
+    """The ``resources.Estimate`` ``est`` of a sweep with the filter of each run beside it
+    (``rins.sweep.filtered``): each worker also writes its run's dataset with /imu to a
+    temporary file and holds the filter's result; the filter's seconds a run (those of
+    ``rins filter`` without its start) on each worker in turn."""
+    from dataclasses import replace
+    from .resources import (IMU_SAMPLE_DISK, ROW_DISK, SECONDS, estimate_filter,
+                            speed_factor)
+    streams = sc.filter.streams(sc.aiding)
+    f = estimate_filter(sc, sum(sc.aiding[s].rate * FILTER_ROWS[s] for s in streams))
+    per_run = f.seconds - speed_factor() * SECONDS["start"]
+    temp = (sc.n_steps + 1) * IMU_SAMPLE_DISK + sc.n_out * ROW_DISK
+    return replace(est, memory=max(est.memory, f.memory),
+                   disk=est.disk + workers * temp + runs * sc.n_out * 6 * 8 * 2,
+                   seconds=est.seconds + per_run * -(-runs // max(workers, 1)))
 
 
 def _same_runs(sc, todo, done):

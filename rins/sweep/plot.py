@@ -13,13 +13,17 @@
   the error series over time [h], and +- the linear 1-sigma about zero.
 * A pure Monte Carlo without series: histograms of the final errors, with the normal
   density of the linear 1-sigma (about the sample mean) over them.
+* A filter sweep (a ``filter:`` block): per grid point (a colour) the NEES averaged over
+  its runs at each output row with the 95 % band of a K-run average, the NIS of each
+  stream averaged over the runs at each epoch with its band, and the horizontal error and
+  phi_U of every run with its own 3-sigma; GNSS outages shaded.
 
 Legends sit outside the panels (one legend a figure, below them): colours name the grid
 points, line and band styles the statistics.
 """
 import numpy as np
 
-from ..constants import ARCSEC_RAD
+from ..constants import ARCSEC_RAD, DEG_RAD
 
 # (title, unit, summary column, component, factor SI -> unit, series name)
 PANELS = (("horizontal position error", "m", "final_horizontal", None, 1.0, "horizontal"),
@@ -71,6 +75,8 @@ def figure(path):
     from .output import read
     data = read(path)
     a = data["attrs"]
+    if data["filter_stats"]:
+        return _filter_figure(plt, path, data)
     series = bool(a["keys"]) and bool(data["series_stats"])
     fig, ax = plt.subplots(4 if series else 2, 2, figsize=(12, 16 if series else 9.5),
                            layout="constrained")
@@ -249,3 +255,92 @@ def _histograms(fig, ax, data):
         handles.append(Line2D([], [], color="k", ls=":",
                               label="normal density, linear 1-sigma, about the runs' mean"))
     return handles
+
+
+def _outages(text):
+    """[(start, duration)] [s] of the GNSS outages of the stored scenario ``text``."""
+    from ..config import parse_scenario
+    try:
+        sc = parse_scenario(text)
+    except Exception:               # noqa: BLE001 - shading is not worth an error
+        return []
+    return list(sc.aiding.gnss.outages) if sc.aiding is not None and \
+        sc.aiding.gnss is not None else []
+
+
+def _gapped(t, *ys):
+    """(t, [y, ...]) with a NaN row in every gap of more than 2.5 median steps (an outage
+    of the stream), so that a line breaks there rather than bridging it."""
+    t = np.asarray(t, dtype=float)
+    if t.shape[0] < 3:
+        return t, [np.asarray(y, dtype=float) for y in ys]
+    cut = np.flatnonzero(np.diff(t) > 2.5 * np.median(np.diff(t))) + 1
+    return (np.insert(t, cut, np.nan),
+            [np.insert(np.asarray(y, dtype=float), cut, np.nan) for y in ys])
+
+
+def _filter_figure(plt, path, data):
+    """The figure of a filter sweep (module docstring)."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+    from .output import read_filter_runs
+    a, summ, fst = data["attrs"], data["summary"], data["filter_stats"]
+    ok = np.array([x == "" for x in summ["status"]])
+    fig, ax = plt.subplots(2, 2, figsize=(13, 9.5), layout="constrained")
+    t_end = max(float(d["t"][-1]) for d in fst.values())
+    scale, tu = (60.0, "min") if t_end <= 7200 else (3600.0, "h")
+    n_runs = sum(d["runs"] for d in fst.values())
+    fig.suptitle(f"{_text(a['name'])}: the filter on each of {n_runs} Monte Carlo run(s)"
+                 f"{f' at {len(fst)} grid points' if len(fst) > 1 else ''}")
+    x_nees, x_nis, x_h, x_psi = ax.ravel()
+    for p, d in sorted(fst.items()):
+        c = f"C{p % 10}"
+        x_nees.plot(d["t"][1:] / scale, d["nees"][1:], color=c, lw=1)
+        for b in d["band"]:
+            x_nees.axhline(b, color=c, ls="--", lw=1)
+        for j, (sensor, e) in enumerate(d["nis"].items()):
+            cs = f"C{(p + j) % 10}"
+            te, ys = _gapped(e["t"] / scale, e["mean"], e["lo"], e["hi"])
+            x_nis.plot(te, ys[0], color=cs, lw=0.8)
+            x_nis.plot(te, ys[1], color=cs, ls="--", lw=1)
+            x_nis.plot(te, ys[2], color=cs, ls="--", lw=1)
+    runs = read_filter_runs(path, [int(r) for r, good in zip(summ["run"], ok) if good])
+    point = dict(zip((int(r) for r in summ["run"]), (int(q) for q in summ["point"])))
+    for run, r in runs.items():
+        c = f"C{point[run] % 10}"
+        tt = r["t"] / scale
+        x_h.plot(tt, r["horizontal"], color=c, lw=0.6, alpha=0.6)
+        x_h.plot(tt, 3 * r["sigma_horizontal"], color="k", lw=0.6, ls="--", alpha=0.5)
+        x_psi.plot(tt, r["phi_u"] / DEG_RAD * 60, color=c, lw=0.6, alpha=0.6)
+        for sgn in (1, -1):
+            x_psi.plot(tt, sgn * 3 * r["sigma_phi_u"] / DEG_RAD * 60, color="k", lw=0.6,
+                       ls="--", alpha=0.5)
+    outages = _outages(a["scenario"])
+    for x in ax.ravel():
+        for start, length in outages:
+            x.axvspan(start / scale, (start + length) / scale, color="0.85", lw=0, zorder=0)
+        x.set_xlabel(f"time [{tu}]")
+        x.grid(True, alpha=0.3)
+    x_nees.set_title("NEES averaged over the runs, with its 95 % band")
+    x_nees.set_ylabel("average NEES [-]")
+    x_nis.set_title("NIS per epoch averaged over the runs, with its 95 % band")
+    x_nis.set_ylabel("average NIS [-]")
+    x_h.set_title("horizontal error of every run, and its 3-sigma")
+    x_h.set_ylabel("horizontal error [m]")
+    x_psi.set_title("azimuth misalignment phi_U of every run, and +-3 sigma")
+    x_psi.set_ylabel("phi_U [arcmin]")
+    streams = a["filter_streams"]
+    handles = [Line2D([], [], color="0.3", lw=1, label="average over the runs (NEES; NIS "
+                                                         f"of {', '.join(streams)})"),
+               Line2D([], [], color="0.3", ls="--", lw=1,
+                      label="95 % chi-square band of a K-run average"),
+               Line2D([], [], color="0.3", lw=0.6, alpha=0.6, label="each run's error"),
+               Line2D([], [], color="k", ls="--", lw=0.6, label="each run's 3-sigma")]
+    if outages:
+        handles.append(Patch(color="0.85", label="GNSS outage"))
+    if len(fst) > 1:
+        handles += [Line2D([], [], color=f"C{p % 10}", lw=3, label=f"grid point {p}")
+                    for p in sorted(fst)]
+    fig.legend(handles=handles, loc="outside lower center", ncol=min(4, len(handles)),
+               fontsize=9, frameon=False)
+    return fig
