@@ -11,14 +11,13 @@ results/filter-sweep.md:
 * the bias estimate minus ``/truth/imu_errors`` within 3 sigma for >= 95 % of the rows
   after the first 5 min (n/a when the datasets have no ``/truth/imu_errors``);
 * the wall time of the sweep and the load average before and after it (the machine's
-  other work shares its cores), and the peak RSS of the sweep's processes (the command's
-  children's, from resource.getrusage: the largest worker).
+  other work shares its cores), and the peak resident memory of the sweep's processes
+  (the largest, and all together: /proc sampled every 0.2 s).
 
     python -m tools.filter_sweep [--seeds 20] [--workers 2] [--out results/filter-sweep.md]
 """
 import argparse
 import os
-import resource
 import subprocess
 import sys
 import tempfile
@@ -51,17 +50,20 @@ def main(argv=None):
                "--set", f"sweep={{runs: {args.seeds}}}"]
         for s in args.set:
             cmd += ["--set", s]
-        subprocess.run(cmd, check=True)
+        proc = subprocess.Popen(cmd)
+        peak = _watch(proc)
+        if proc.returncode != 0:
+            raise SystemExit(f"rins sweep exited {proc.returncode}")
         seconds = time.perf_counter() - t0
         load1 = os.getloadavg()
-        rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
         d = read(out)
     lines, passed = report(d)
     lines += ["", f"Wall time of `rins sweep` ({args.seeds} runs, {args.workers} workers): "
                   f"{seconds:.1f} s ({seconds * args.workers / args.seeds:.1f} s of a worker "
                   f"a run); load average before {load0[0]:.2f}, after {load1[0]:.2f} "
                   f"(1 min; {os.cpu_count()} cores); peak RSS of the largest process "
-                  f"{rss:.0f} MiB.",
+                  f"{peak[0]:.0f} MiB, of the command and its workers together "
+                  f"{peak[1]:.0f} MiB (/proc sampled every 0.2 s).",
               "", f"Made by `python -m tools.filter_sweep --seeds {args.seeds} --workers "
                   f"{args.workers}" + "".join(f" --set '{s}'" for s in args.set) + "`.", ""]
     text = "\n".join(["# The filter Monte Carlo through rins sweep (docs/sweep.md)", "",
@@ -73,6 +75,38 @@ def main(argv=None):
     tmp.write_text(text)
     os.replace(tmp, path)
     return 0 if passed else 1
+
+
+def _tree_rss(root):
+    """(largest, total) resident memory [MiB] of process ``root`` and its descendants."""
+    parent, rss = {}, {}
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit():
+            continue
+        try:
+            with open(f"/proc/{pid}/status") as f:
+                fields = dict(line.split(":", 1) for line in f if ":" in line)
+        except OSError:
+            continue
+        parent[int(pid)] = int(fields["PPid"])
+        rss[int(pid)] = int(fields.get("VmRSS", "0 kB").split()[0]) / 1024
+    tree, grew = {root}, True
+    while grew:
+        new = {p for p, pp in parent.items() if pp in tree and p not in tree}
+        grew = bool(new)
+        tree |= new
+    vals = [rss.get(p, 0.0) for p in tree]
+    return max(vals), sum(vals)
+
+
+def _watch(proc):
+    """Wait for ``proc``, sampling its process tree's memory: (peak largest, peak total)."""
+    peak = [0.0, 0.0]
+    while proc.poll() is None:
+        big, total = _tree_rss(proc.pid)
+        peak = [max(peak[0], big), max(peak[1], total)]
+        time.sleep(0.2)
+    return peak
 
 
 def report(d):
