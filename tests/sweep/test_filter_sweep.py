@@ -236,3 +236,44 @@ def test_a_stopped_filter_sweep_resumes_to_the_same_file(sweeps, tmp_path):
     assert again.returncode == 0, again.stderr
     assert f"{kept} of 3 runs already done, {3 - kept} to compute" in again.stdout
     assert out.read_bytes() == outs["one"].read_bytes()
+
+
+@pytest.mark.slow
+def test_a_dask_local_cluster_gives_the_same_bytes(sweeps):
+    distributed = pytest.importorskip("distributed")
+    sc, tmp, outs = sweeps
+    out = tmp / "dask.h5"
+    with distributed.LocalCluster(n_workers=2, processes=True, host="127.0.0.1",
+                                  threads_per_worker=1, dashboard_address=None) as cluster:
+        assert main(["sweep", str(sc), "-o", str(out), "-q", "--scheduler",
+                     cluster.scheduler_address]) == 0
+    assert out.read_bytes() == outs["one"].read_bytes()
+
+
+def test_the_bias_truth_of_a_dataset_that_has_it_is_scored(tmp_path, monkeypatch, capsys):
+    # /truth/imu_errors made up for the test (zeros, the datasets of this rins have none):
+    # the sweep reads it from each run's dataset, scores the estimates against it and
+    # prints the shares instead of n/a
+    from rins.sweep import filtered
+    write_dataset = filtered._dataset
+
+    def with_truth(sc, folder):
+        path = write_dataset(sc, folder)
+        with h5py.File(path, "r+") as f:
+            for k in ("gyro_bias", "accel_bias"):
+                f.create_dataset(f"truth/imu_errors/{k}", data=np.zeros((sc.n_out, 3)))
+        return path
+    monkeypatch.setattr(filtered, "_dataset", with_truth)
+    monkeypatch.setattr(filtered, "BIAS_SETTLE", 60.0)
+    sc = write(tmp_path, runs=1)
+    out = tmp_path / "o.h5"
+    assert main(["sweep", str(sc), "-o", str(out), "--workers", "1", "-q"]) == 0
+    with h5py.File(out, "r") as f:
+        s = f["summary"]
+        np.testing.assert_array_equal(s["final_gyro_bias_error"][0], s["final_gyro_bias"][0])
+        share = s["gyro_bias_inside"][0]
+        assert np.isfinite(share).all() and ((share >= 0) & (share <= 1)).all()
+    assert main(["sweep", str(out), "--summary"]) == 0
+    text = capsys.readouterr().out
+    assert "gyro bias estimate - truth within 3 sigma after 60 s, x, y, z:" in text
+    assert "n/a" not in text.split("GNSS outage")[1]
