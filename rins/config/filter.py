@@ -12,8 +12,9 @@ The keys are ``aiding`` and the fields of ``rins.filter.kalman.FilterOptions``, 
 from the dataclass's own fields (``specs``), so that a field added there is a key here
 without more work: its unit comes from ``UNITS`` (the fields known today), from the
 field's ``metadata`` (``{"kind": "time", "unit": "s"}``, or ``{"choices": (...)}`` for a
-word), or from the type of its default (a bool is true/false, a tuple of words a list of
-words, a word one of ``metadata["choices"]`` or any word). Values are written with their
+word), or from the type of its default: a bool is true/false, a tuple of words a list of
+words, a word (or None) any word, an int an integer >= 0, a float (or three) without a
+kind a bare number, anything else (a structure) is passed to FilterOptions as written. Values are written with their
 units, as every scenario value; unknown keys are refused by the schema's own check
 (``rins.config.schema``: one line naming ``filter.<KEY>``).
 
@@ -63,15 +64,23 @@ def _spec(f):
         return Spec("word", default, choices=tuple(meta["choices"]))
     if isinstance(default, bool):
         return Spec("bool", default)
-    if isinstance(default, str):
+    if isinstance(default, str) or (default is None and kind is None):
         return Spec("word", default)
     if isinstance(default, tuple) and all(isinstance(w, str) for w in default) and kind is None:
         return Spec("words", list(default))
     if isinstance(default, int) and kind is None:
         return Spec("int", default)
-    kind = kind or "dimensionless"
-    unit = unit or {"dimensionless": "ppm"}.get(kind, "")
-    if isinstance(default, (tuple, list)):
+    numbers = isinstance(default, (tuple, list)) and len(default) == 3 and all(
+        isinstance(v, (int, float)) for v in default)
+    if not (numbers or isinstance(default, float)):
+        return Spec("any", default)     # a structure: passed to FilterOptions as written
+    if kind is None:                    # a number without a unit: written bare
+        return Spec("dimensionless", list(default) if numbers else default,
+                    "vec3" if numbers else "scalar")
+    if unit is None:                    # a kind without a unit: written in SI
+        from .units import KINDS
+        unit = KINDS[kind][0]
+    if numbers:
         return Spec(kind, [_written(v, unit) for v in default], "vec3",
                     AXES.get(f.name, "x, y, z"))
     return Spec(kind, _written(default, unit))
@@ -156,7 +165,11 @@ def convert(spec, value, key):
         if not isinstance(value, bool):
             raise ScenarioError(key, value, "true or false")
         return value
+    if spec.kind == "any":
+        return value
     if spec.kind == "word":
+        if value is None and spec.default is None:
+            return None
         if not isinstance(value, str) or (spec.choices and value not in spec.choices):
             raise ScenarioError(key, value, f"one of: {', '.join(spec.choices)}"
                                 if spec.choices else "a word")

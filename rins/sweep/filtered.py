@@ -74,7 +74,7 @@ def filter_columns(streams):
         "gyro_bias_inside": ((3,), "1", f"share of the output rows after {BIAS_SETTLE:g} s "
                                         "with the gyro bias estimate minus /truth/imu_errors "
                                         "within 3 sigma, x, y, z (NaN without the truth)"),
-        "accel_bias_inside": ((3,), "1", f"the same for the accelerometer bias"),
+        "accel_bias_inside": ((3,), "1", "the same for the accelerometer bias"),
     }
     for s in streams:
         cols[f"nis_{s}"] = ((), "1", f"mean NIS per scalar update of the {s} stream (1 for "

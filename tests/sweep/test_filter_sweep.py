@@ -76,8 +76,16 @@ def test_the_block_has_a_key_for_every_field_of_filter_options(monkeypatch):
         alignment: str = dataclasses.field(default="none",
                                            metadata={"choices": ("none", "coarse")})
         settle: float = dataclasses.field(default=5.0, metadata={"kind": "time", "unit": "s"})
+        mode: object = None
+        window: float = 60.0
+        plan: dict = dataclasses.field(default_factory=dict)
     monkeypatch.setattr(kalman, "FilterOptions", Wider)
     specs = block.specs()
+    assert block.convert(specs["mode"], None, "filter.mode") is None
+    assert block.convert(specs["mode"], "fine", "filter.mode") == "fine"
+    assert specs["window"].default == 60.0
+    assert block.convert(specs["window"], 30, "filter.window") == 30.0
+    assert block.convert(specs["plan"], {"a": 1}, "filter.plan") == {"a": 1}
     assert specs["alignment"].choices == ("none", "coarse")
     assert specs["settle"].kind == "time" and specs["settle"].default == "5 s"
     assert block.convert(specs["settle"], "2 min", "filter.settle") == 120.0
