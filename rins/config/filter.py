@@ -31,7 +31,8 @@ UNITS = {"attitude": ("angle", "arcsec"), "velocity": ("velocity", "m/s"),
          "position": ("length", "m"), "gyro_bias": ("angular_rate", "deg/h"),
          "accel_bias": ("acceleration", "ug"), "baro_bias": ("length", "m"),
          "odometer_scale_factor": ("dimensionless", "ppm"), "max_step": ("time", "s"),
-         "scale_factor": ("dimensionless", "ppm")}
+         "scale_factor": ("dimensionless", "ppm"), "misalignment": ("angle", "arcsec"),
+         "g_sensitivity": ("g_sensitivity", "deg/h/g")}
 #: axes of a three-valued field in messages
 AXES = {"attitude": "E, N, U"}
 
