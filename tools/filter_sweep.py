@@ -1,5 +1,7 @@
 """The filter Monte Carlo through ``rins sweep`` (docs/sweep.md, "A filter sweep"): the
-car of scenarios/filter-car.yaml with a ``filter: {}`` block, ``--seeds`` runs on
+car of scenarios/filter-car.yaml with a ``--filter`` block (default ``{states:
+[g_sensitivity]}``: the tactical MEMS gyros' 32.4 deg/h/g, which a filter without those
+states folds into its z gyro bias), ``--seeds`` runs on
 ``--workers`` local processes, and its acceptance figures printed and written to
 results/filter-sweep.md:
 
@@ -37,6 +39,8 @@ def main(argv=None):
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--scenario", default=str(ROOT / "scenarios" / "filter-car.yaml"))
+    ap.add_argument("--filter", default="{states: [g_sensitivity]}",
+                    help="the filter: block of the sweep (YAML flow)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="further overrides of the scenario (e.g. duration=10 min)")
     ap.add_argument("--out", default=str(ROOT / "results" / "filter-sweep.md"))
@@ -46,7 +50,7 @@ def main(argv=None):
         load0 = os.getloadavg()
         t0 = time.perf_counter()
         cmd = [sys.executable, "-m", "rins.cli", "sweep", args.scenario, "-o", str(out),
-               "--workers", str(args.workers), "-q", "--set", "filter={}",
+               "--workers", str(args.workers), "-q", "--set", f"filter={args.filter}",
                "--set", f"sweep={{runs: {args.seeds}}}"]
         for s in args.set:
             cmd += ["--set", s]
@@ -65,7 +69,7 @@ def main(argv=None):
                   f"{peak[0]:.0f} MiB, of the command and its workers together "
                   f"{peak[1]:.0f} MiB (/proc sampled every 0.2 s).",
               "", f"Made by `python -m tools.filter_sweep --seeds {args.seeds} --workers "
-                  f"{args.workers}" + "".join(f" --set '{s}'" for s in args.set) + "`.", ""]
+                  f"{args.workers} --filter '{args.filter}'" + "".join(f" --set '{s}'" for s in args.set) + "`.", ""]
     text = "\n".join(["# The filter Monte Carlo through rins sweep (docs/sweep.md)", "",
                       *lines])
     print(text)

@@ -12,6 +12,9 @@ from pathlib import Path
 from . import base
 
 
+ALIGN_TIME, ALIGN_SPEED = "60 s", "2 m/s"       # FilterOptions' defaults, as typed
+
+
 def add_arguments(p):
     p.add_argument("dataset", help="HDF5 dataset written by `rins run --imu` with aiding")
     base.add_output_args(p, "ESTIMATE.h5", "the dataset's name with -filter.h5")
@@ -29,9 +32,9 @@ def add_arguments(p):
                         "levelling and gyrocompassing at a standstill, then the filter), "
                         "gnss (heading from the GNSS course at a moving start), auto "
                         "(the default of a bare --align: static at a standstill, else gnss)")
-    p.add_argument("--align-time", default="60 s", metavar="TIME",
+    p.add_argument("--align-time", default=ALIGN_TIME, metavar="TIME",
                    help="the static coarse alignment's averaging time (default 60 s)")
-    p.add_argument("--align-speed", default="2 m/s", metavar="SPEED",
+    p.add_argument("--align-speed", default=ALIGN_SPEED, metavar="SPEED",
                    help="the least GNSS horizontal speed for the course (default 2 m/s)")
 
 
@@ -52,7 +55,7 @@ def main(args):
         aiding = [s.strip() for s in args.aiding.split(",") if s.strip()]
         if not aiding:
             return base.fail(f"--aiding: got '{args.aiding}', expected names such as gnss,zupt")
-    from ..filter.kalman import FilterOptions, parse_states
+    from ..filter.kalman import parse_states
     try:
         states = parse_states(w.strip() for w in args.states.split(",") if w.strip())
     except ValueError as e:
@@ -64,15 +67,23 @@ def main(args):
     from ..config.units import parse_quantity
     align_time = parse_quantity(args.align_time, "time", "--align-time")
     align_speed = parse_quantity(args.align_speed, "velocity", "--align-speed")
-    options = FilterOptions(states=states, alignment=args.align, alignment_time=align_time,
-                            alignment_speed=align_speed)
+    # the stored scenario's filter: block gives the rest; what the command line says wins
+    overrides = {}
+    if args.states:
+        overrides["states"] = states
+    if args.align != "none":
+        overrides["alignment"] = args.align
+    if args.align_time != ALIGN_TIME:
+        overrides["alignment_time"] = align_time
+    if args.align_speed != ALIGN_SPEED:
+        overrides["alignment_speed"] = align_speed
     est = _estimate(src)
     if est is not None:
         base.check_budget(est, out, args, "filter a shorter dataset")
     guard = args.guard
     try:
-        result = run_filter(src, aiding, options, progress=not args.quiet,
-                            protect=guard.protected)
+        result = run_filter(src, aiding, None, progress=not args.quiet,
+                            protect=guard.protected, overrides=overrides)
     except (DatasetFormatError, AlignmentError, OSError) as e:
         msg = f"dataset '{src}': cannot read it ({e.strerror or e})" \
             if isinstance(e, OSError) else str(e)

@@ -177,6 +177,22 @@ class FilterResult:
                 for i in range(len(s0)) if self.sigma[k][-1, i] < 0.5 * s0[i]]
 
 
+def _stored_filter_block(path):
+    """The ``filter:`` block of the dataset's stored scenario (``FilterConfig``), or None
+    (no block, or a file the reader will refuse with its own line)."""
+    from ..dataset import open_dataset, stored_scenario
+    try:
+        h = open_dataset(path)
+    except DatasetFormatError:
+        return None
+    try:
+        return getattr(stored_scenario(h), "filter", None)
+    except DatasetFormatError:
+        return None
+    finally:
+        h.close()
+
+
 def _read_dataset(path, aiding):
     """The scenario, the /truth group (None when the file has none), the aiding streams
     asked for (all in the file when ``aiding`` is None) and the open /imu group's file (a
@@ -361,7 +377,7 @@ class _ImuReader:
         return out_th, out_dv
 
 
-def run_filter(path, aiding=None, options=None, progress=False, protect=None):
+def run_filter(path, aiding=None, options=None, progress=False, protect=None, overrides=None):
     """Filter the rins dataset at ``path`` (format 2 with /imu and /aiding); aiding: the
     stream names to fuse (default: all in the file). Returns a ``FilterResult`` at the
     dataset's output rate. Raises DatasetFormatError (one line) for a file it cannot read,
@@ -371,16 +387,27 @@ def run_filter(path, aiding=None, options=None, progress=False, protect=None):
     ``options.alignment`` (DatasetFormatError otherwise); its result has no error, NEES.
     protect: a context-manager factory wrapped around every HDF5 call (``rins filter``
     passes its signal guard's ``protected``, so that a signal ends the run between reads).
+    Without ``options`` the options and streams of the stored scenario's ``filter:`` block
+    are used (``rins.config.filter``; FilterOptions() without one), with the fields of
+    ``overrides`` ({name: value}, e.g. the command line's) replaced.
     """
     from contextlib import nullcontext
     from filterpy.kalman import KalmanFilter
     from threadpoolctl import threadpool_limits
-    opts = options or FilterOptions()
+    protect = protect or nullcontext
+    if options is None and aiding is None:
+        with protect():
+            block = _stored_filter_block(path)
+        if block is not None and block.aiding is not None:
+            aiding = list(block.aiding)
+    else:
+        block = None
+    opts = options or (block.filter_options() if block is not None else FilterOptions())
+    opts = replace(opts, **(overrides or {}))
     opts = replace(opts, states=parse_states(opts.states))
     if opts.alignment not in alignment.MODES:
         raise ValueError(f"--align: got '{opts.alignment}', expected one of "
                          f"{', '.join(alignment.MODES)}")
-    protect = protect or nullcontext
     with protect():
         f, sc, truth_d, aiding, every = _read_dataset(path, aiding)
     streams = {s: every[s] for s in aiding}

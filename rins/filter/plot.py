@@ -167,7 +167,8 @@ def figure(path):
             a.fill_between(t, est[:, i] - sg[:, i], est[:, i] + sg[:, i], color=f"C{i}",
                            alpha=0.15, lw=0)
             if key in d["truth_bias"]:
-                a.plot(t, d["truth_bias"][key][:, i] / factor, ":", color=f"C{i}", lw=1.2)
+                a.plot(t, d["truth_bias"][key][:, i] / factor, ":", color=f"C{i}", lw=1.2,
+                       label="true (/truth/imu_errors)" if i == 0 else None)
         a.set_ylabel(f"{label} bias estimate [{bu}]")
     shaded = [(s0 / scale, s1 / scale) for ep in d["epochs"].values() for s0, s1 in outages(ep)]
     for a in ax.ravel():

@@ -458,3 +458,23 @@ def test_the_epoch_nis_of_sequential_scalar_updates_is_the_joint_nis():
         kf.update(np.array([[z[i]]]), R=np.array([[R[i, i]]]), H=H[i][None, :])
         seq += float(kf.y[0, 0]) ** 2 / float(kf.S[0, 0])
     assert seq == pytest.approx(joint, rel=1e-10)
+
+
+def test_rins_filter_takes_the_stored_filter_block_and_the_command_line_wins(tmp_path):
+    # a run whose scenario has filter: {states: [scale_factor], aiding: [zupt]}: rins
+    # filter fuses only the ZUPTs and carries the scale-factor states; --states and
+    # --aiding on the command line replace the block's
+    path = tmp_path / "fs.h5"
+    assert main(["run", str(SCENARIOS / "filter-static.yaml"), "--set", "duration=3 min",
+                 "--set", "filter={states: [scale_factor], aiding: [zupt]}", "-o", str(path),
+                 "-q"]) == 0
+    out = tmp_path / "est.h5"
+    assert main(["filter", str(path), "-o", str(out), "-q"]) == 0
+    with h5py.File(out, "r") as f:
+        assert "gyro_scale_factor" in f["estimate"] and "gyro_misalignment" not in f["estimate"]
+        assert f.attrs["filter_aiding"] == "zupt"
+    assert main(["filter", str(path), "-o", str(out), "-q", "--force", "--states",
+                 "misalignment", "--aiding", "zupt,position"]) == 0
+    with h5py.File(out, "r") as f:
+        assert "gyro_misalignment" in f["estimate"] and "gyro_scale_factor" not in f["estimate"]
+        assert f.attrs["filter_aiding"] == "zupt,position"
