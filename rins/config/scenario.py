@@ -226,8 +226,13 @@ def _build(raw, source, read_log=None):
         r.fail("turntable.moves", "a non-empty list of moves for scheme: moves")
     if moves and scheme != "moves":
         r.fail("turntable.moves", "no moves unless scheme: moves")
-    turntable = TurntableConfig(scheme, rate, r("turntable.start_angle"), r("turntable.axis"),
-                          t_accel, t_dwell, t_angle, r("turntable.inner_axis"), moves,
+    # a preset that needs its own gimbal axes (calibration_19: y, z) gets them by default
+    axis, inner_axis = r("turntable.axis"), r("turntable.inner_axis")
+    if scheme in PRESET_AXES:
+        axis = axis if r.has("turntable.axis") else PRESET_AXES[scheme][0]
+        inner_axis = inner_axis if r.has("turntable.inner_axis") else PRESET_AXES[scheme][1]
+    turntable = TurntableConfig(scheme, rate, r("turntable.start_angle"), axis,
+                          t_accel, t_dwell, t_angle, inner_axis, moves,
                           r("turntable.encoder.bias"), r("turntable.encoder.noise"),
                           r("turntable.axis_misalignment"), r("turntable.lever_arm"))
     if (turntable.encoder_noise < 0).any():

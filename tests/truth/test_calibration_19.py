@@ -75,9 +75,21 @@ def test_two_axis_z_x_gimbal_cannot_hold_the_positions():
 
 def test_other_axes_refused(tmp_path, capsys):
     sc = tmp_path / "s.yaml"
-    sc.write_text("name: c\nduration: 10 s\nturntable: {scheme: calibration_19}\n")
+    sc.write_text("name: c\nduration: 10 s\nturntable: {scheme: calibration_19, axis: z}\n")
     out = tmp_path / "o.h5"
     refused(["run", sc, "-o", out], capsys, "turntable.axis", "calibration_19")
     assert not out.exists()
     with pytest.raises(ValueError, match="inner_axis"):
         TT.from_config({"scheme": "calibration_19", "outer_axis": "y", "inner_axis": "x"})
+
+
+def test_calibration_19_takes_its_gimbal_axes_unless_written():
+    # the preset's turns are about the IMU's own axes only on an outer y, inner z gimbal:
+    # a scenario that writes no axes gets them; one that writes others is refused
+    from rins.config import parse_scenario
+    from rins.exceptions import ScenarioError
+    text = "name: c\nduration: 10 s\nturntable: {scheme: calibration_19%s}\n"
+    sc = parse_scenario(text % "")
+    assert (sc.turntable.axis, sc.turntable.inner_axis) == ("y", "z")
+    with pytest.raises(ScenarioError, match="turntable.axis"):
+        parse_scenario(text % ", axis: z")
