@@ -146,7 +146,8 @@ def _nav_only(w, result):
     written, so that the file holds only what was filtered."""
     from ..dataset import STATE_NAMES
     for g in ("truth", "error"):
-        for key in [k for k in w._cols if k[0] == g]:
+        # /truth/imu_errors goes with its group
+        for key in [k for k in w._cols if k[0] == g or (g == "truth" and k[0] == "imu_errors")]:
             del w._cols[key]
         del w._f[g]
     w._cols["nav", "t"].append(result.t)

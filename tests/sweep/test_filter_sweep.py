@@ -260,9 +260,9 @@ def test_a_dask_local_cluster_gives_the_same_bytes(sweeps):
 
 
 def test_the_bias_truth_of_a_dataset_that_has_it_is_scored(tmp_path, monkeypatch, capsys):
-    # /truth/imu_errors made up for the test (zeros, the datasets of this rins have none):
-    # the sweep reads it from each run's dataset, scores the estimates against it and
-    # prints the shares instead of n/a
+    # /truth/imu_errors overwritten with zeros for the test (so that the error must equal
+    # the estimate): the sweep reads it from each run's dataset, scores the estimates
+    # against it and prints the shares instead of n/a
     from rins.sweep import filtered
     write_dataset = filtered._dataset
 
@@ -270,7 +270,7 @@ def test_the_bias_truth_of_a_dataset_that_has_it_is_scored(tmp_path, monkeypatch
         path = write_dataset(sc, folder)
         with h5py.File(path, "r+") as f:
             for k in ("gyro_bias", "accel_bias"):
-                f.create_dataset(f"truth/imu_errors/{k}", data=np.zeros((sc.n_out, 3)))
+                f[f"truth/imu_errors/{k}"][...] = 0.0
         return path
     monkeypatch.setattr(filtered, "_dataset", with_truth)
     monkeypatch.setattr(filtered, "BIAS_SETTLE", 60.0)
