@@ -29,6 +29,8 @@ COMMANDS = {
     "mechanize": "navigate a recorded IMU stream (rins.mechanize)",
     "plot": "figures of a dataset's errors and turntable angles",
     "export": "a dataset's groups as CSV files (bracketed-unit or gnss-ins-sim layout)",
+    "design": "the rotation scheme for an IMU error budget: search, rank, Monte Carlo "
+              "confirmation (docs/design.md)",
 }
 
 

@@ -128,6 +128,15 @@ SCHEMA = {
     },
     # a grid of scenario values x Monte Carlo runs (rins.config.sweep reads it; rins sweep)
     "sweep": {"grid": Leaf("sweep_grid", {}), "runs": Leaf("sweep_runs", 1)},
+    # the scheme designer's block (rins.config.design reads it; rins design; docs/design.md)
+    "design": {"table": {"axes": Leaf("design_axes", 1),
+                         "max_rate": Leaf("angular_rate", "20 deg/s"),
+                         "max_accel": Leaf("angular_acceleration", "20 deg/s^2"),
+                         "min_dwell": Leaf("time", "5 s")},
+               "families": Leaf("design_families", []),
+               "metric": Leaf("design_metric", "final_horizontal"),
+               "confirm": {"runs": Leaf("design_runs", 50)},
+               "finalists": Leaf("design_finalists", 5)},
 }
 
 
