@@ -46,6 +46,7 @@ def _design(args):
     sc = base.scenario(args)            # the file and every scenario key checked first
     with open(args.scenario, encoding="utf-8") as f:
         raw = apply_overrides(yaml.safe_load(f) or {}, args.overrides)
+    args.written_turntable = raw.get("turntable") or {}
     return sc, read_design(raw), yaml.safe_dump(raw, sort_keys=False, width=100)
 
 
@@ -147,7 +148,7 @@ def _run(args, sc, design, text, out, figure, missing, workers, client):
     finals.sort(key=lambda r: (not r.monte_carlo == r.monte_carlo, r.monte_carlo))
 
     def block_of(cand):
-        return turntable_block(sc, cand)
+        return turntable_block(sc, cand, args.written_turntable)
     try:
         with args.guard.protected():
             with base.atomic_file(figure) as tmp:

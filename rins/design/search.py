@@ -210,10 +210,13 @@ def budget_is_empty(sc):
 # ---------------------------------------------------------------------------------
 # the Monte Carlo confirmation
 # ---------------------------------------------------------------------------------
-def turntable_block(sc, cand):
+def turntable_block(sc, cand, written=None):
     """The candidate's ``turntable:`` block merged with the base scenario's gimbal (axes,
-    encoder, axis misalignment, lever arm), as a scenario writes it."""
-    base = (yaml.safe_load(sc.text) or {}).get("turntable") or {}
+    encoder, axis misalignment, lever arm, start angle), as a scenario writes it: those
+    the budget ``written`` (its own turntable block) has, or with ``written=None`` all of
+    them from the effective scenario."""
+    base = written if written is not None else \
+        (yaml.safe_load(sc.text) or {}).get("turntable") or {}
     keep = {k: base[k] for k in ("axis", "inner_axis", "encoder", "axis_misalignment",
                                  "lever_arm", "start_angle") if k in base}
     return dict(cand.written, **keep)
