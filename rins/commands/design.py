@@ -61,11 +61,19 @@ def _check(sc, design):
                                                       "docs/sensors.md)")
     counts = {f: len(candidates(f, design.table)) for f in design.families}
     if not any(counts.values()):
-        t = design.written.get("table", {})
-        raise ScenarioError("design.table", t, f"limits that one of the families "
-                                               f"{', '.join(design.families)} can run (a rate "
-                                               f"of at least 0.5 deg/s; axes: 2 for "
-                                               f"dual_axis_16)")
+        from ..design.families import MIN_RATE_DEG_S
+        t = design.written.get("table") or {}
+        fams = ", ".join(design.families)
+        if design.table.max_rate < MIN_RATE_DEG_S * 3.141592653589793 / 180:
+            raise ScenarioError("design.table.max_rate", t.get("max_rate"),
+                                f"a rate of at least {MIN_RATE_DEG_S} deg/s, the slowest any "
+                                f"family ({fams}) turns")
+        if design.table.axes == 1:
+            raise ScenarioError("design.table.axes", t.get("axes", 1),
+                                f"2 (a dual-axis table) for the families {fams}, or a "
+                                f"single-axis family")
+        raise ScenarioError("design.table", t, f"limits that one of the families {fams} can "
+                                               "run")
     return [f for f, n in counts.items() if not n]
 
 
