@@ -21,9 +21,9 @@ import math
 from dataclasses import dataclass, field
 
 #: deg/s: the rates a search tries (the table's max_rate is added)
-RATES_DEG_S = (1.0, 2.0, 3.0, 6.0, 10.0, 15.0, 20.0, 30.0, 60.0)
+RATES_DEG_S = (1.0, 2.0, 5.0, 10.0, 20.0, 30.0, 60.0)
 #: s: the dwells a search tries (the table's min_dwell is added, shorter ones dropped)
-DWELLS_S = (5.0, 10.0, 30.0)
+DWELLS_S = (5.0, 10.0, 30.0, 60.0, 300.0)
 #: deg: the swings of the reversing family, each way
 SWINGS_DEG = (360.0, 720.0)
 MIN_RATE_DEG_S = 0.5        # a slower table is no modulation within a mission
