@@ -53,13 +53,13 @@ def _design(args):
 def _check(sc, design):
     """ScenarioError for a budget with no error, or a table no family meets."""
     from ..design.families import candidates
-    from ..design.search import budget_is_empty
+    from ..design.search import MIN_RAMP_SAMPLES, budget_is_empty
     from ..exceptions import ScenarioError
     if budget_is_empty(sc):
         raise ScenarioError("imu", "no error at all", "a budget with at least one error "
                                                       "term (a bias, scale factor, noise, ...: "
                                                       "docs/sensors.md)")
-    counts = {f: len(candidates(f, design.table)) for f in design.families}
+    counts = {f: len(candidates(f, design.table, MIN_RAMP_SAMPLES / sc.imu_rate)) for f in design.families}
     if not any(counts.values()):
         from ..design.families import MIN_RATE_DEG_S
         t = design.written.get("table") or {}
@@ -95,9 +95,9 @@ def main(args):
     figure, _ = base.output_path(str(out.with_suffix(".png")), force=args.force,
                                  inputs=[("budget file", args.scenario)], what="a PNG path")
     from ..design.families import candidates
-    from ..design.search import sweep_scenario
+    from ..design.search import MIN_RAMP_SAMPLES, sweep_scenario
     from .resources import estimate_sweep
-    first = next(c for f in design.families for c in candidates(f, design.table))
+    first = next(c for f in design.families for c in candidates(f, design.table, MIN_RAMP_SAMPLES / sc.imu_rate))
     n = design.finalists * design.runs
     workers = 1 if args.scheduler else min(args.workers or cores, n)
     base.check_budget(estimate_sweep(sweep_scenario(sc, first, n), n, False, workers), out,

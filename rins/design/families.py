@@ -14,7 +14,8 @@ family's candidates:
 * ``moves``: custom sequences as ``moves`` lists: the two-position flip (+180, -180 deg)
   and, on two axes, the four-attitude sequence O+ I+ O- I- (each 180 deg).
 
-Every move accelerates at the table's ``max_accel``; every dwell is at least
+Every move accelerates at the table's ``max_accel`` (lowered where the ramp would last
+less than ``min_ramp``, two IMU samples in a search); every dwell is at least
 ``min_dwell``. Units: SI inside (rad, rad/s, rad/s^2, s), degrees and seconds written.
 """
 import math
@@ -60,23 +61,35 @@ def dwells(table):
     return sorted({table.min_dwell} | {d for d in DWELLS_S if d > table.min_dwell})
 
 
-def _base(family, scheme, rate, table, dwell=None):
+def accel_for(rate, table, min_ramp):
+    """rad/s^2: the table's max_accel, lowered so that the ramp to ``rate`` (1.875 rate /
+    accel, docs/schemes.md) lasts at least ``min_ramp`` s (the simulation needs a ramp of
+    a sample or more); rounded down to 3 significant digits in deg/s^2."""
+    a = min(table.max_accel, 1.875 * rate / min_ramp) if min_ramp > 0 else table.max_accel
+    deg = a / _DEG
+    e = math.floor(math.log10(deg)) - 2
+    return math.floor(deg / 10 ** e) * 10 ** e * _DEG
+
+
+def _base(family, scheme, rate, table, dwell=None, min_ramp=0.0):
+    accel = accel_for(rate, table, min_ramp)
     written = {"scheme": scheme, "rate": f"{_fmt(rate / _DEG)} deg/s",
-               "accel": f"{_fmt(table.max_accel / _DEG)} deg/s^2"}
-    config = {"scheme": scheme, "rate": rate, "accel": table.max_accel}
+               "accel": f"{_fmt(accel / _DEG)} deg/s^2"}
+    config = {"scheme": scheme, "rate": rate, "accel": accel}
     if dwell is not None:
         written["dwell"] = f"{_fmt(dwell)} s"
         config["dwell"] = dwell
     return written, config
 
 
-def _moves(seq, rate, dwell, table):
+def _moves(seq, rate, dwell, table, min_ramp=0.0):
     """(written, SI) moves lists of ``seq`` [(axis, angle deg)], a dwell after each."""
     w, s = [], []
+    accel = accel_for(rate, table, min_ramp)
     for axis, angle in seq:
         w.append({"axis": axis, "angle": f"{_fmt(angle)} deg", "rate": f"{_fmt(rate / _DEG)} deg/s",
-                  "accel": f"{_fmt(table.max_accel / _DEG)} deg/s^2"})
-        s.append({"axis": axis, "angle": angle * _DEG, "rate": rate, "accel": table.max_accel})
+                  "accel": f"{_fmt(accel / _DEG)} deg/s^2"})
+        s.append({"axis": axis, "angle": angle * _DEG, "rate": rate, "accel": accel})
         if dwell > 0:
             w.append({"dwell": f"{_fmt(dwell)} s"})
             s.append({"dwell": dwell})
@@ -89,10 +102,10 @@ SEQUENCES = {"two-position flip": (1, [("outer", 180.0), ("outer", -180.0)]),
                                              ("outer", -180.0), ("inner", -180.0)])}
 
 
-def candidates(family, table):
+def candidates(family, table, min_ramp=0.0):
     """The candidates of ``family`` within ``table``'s limits (an empty list when the
     table cannot run the family: a dual-axis family on one axis, a rate below
-    MIN_RATE_DEG_S)."""
+    MIN_RATE_DEG_S); ``min_ramp`` [s]: the shortest ramp of a move (see ``accel_for``)."""
     out = []
     if family == "none":
         return [Candidate("none", "none", {"scheme": "none"}, {"scheme": "none"})]
@@ -108,26 +121,26 @@ def candidates(family, table):
         for d in dwells(table):
             if family == "reversing":
                 for swing in SWINGS_DEG:
-                    written, config = _base(family, "reversing", w, table, d)
+                    written, config = _base(family, "reversing", w, table, d, min_ramp)
                     written["angle"] = f"{_fmt(swing)} deg"
                     config["angle"] = swing * _DEG
                     out.append(Candidate(family, f"reversing +-{_fmt(swing)} deg at {r}, "
                                                  f"dwell {_fmt(d)} s", written, config,
                                          {"rate": w, "dwell": d, "swing": swing * _DEG}))
             elif family in ("four_position", "eight_position"):
-                written, config = _base(family, family, w, table, d)
+                written, config = _base(family, family, w, table, d, min_ramp)
                 out.append(Candidate(family, f"{family} at {r}, dwell {_fmt(d)} s", written,
                                      config, {"rate": w, "dwell": d}))
             elif family == "dual_axis_16":
                 for scheme in ("dual_axis_16", "dual_axis_16_psins"):
-                    written, config = _base(family, scheme, w, table, d)
+                    written, config = _base(family, scheme, w, table, d, min_ramp)
                     out.append(Candidate(family, f"{scheme} at {r}, dwell {_fmt(d)} s",
                                          written, config, {"rate": w, "dwell": d}))
             elif family == "moves":
                 for name, (axes, seq) in SEQUENCES.items():
                     if axes > table.axes:
                         continue
-                    mw, ms = _moves(seq, w, d, table)
+                    mw, ms = _moves(seq, w, d, table, min_ramp)
                     out.append(Candidate(family, f"moves ({name}) at {r}, dwell {_fmt(d)} s",
                                          {"scheme": "moves", "moves": mw},
                                          {"scheme": "moves", "moves": ms},

@@ -36,6 +36,7 @@ _Z = np.random.default_rng(26).standard_normal((_DRAWS, 2))
 RAD_ARCSEC = 180.0 / math.pi * 3600.0
 RAD_S_DEG_H = 180.0 / math.pi * 3600.0
 G0 = 9.80665
+MIN_RAMP_SAMPLES = 2        # a move's ramp lasts at least two IMU samples
 
 
 @dataclass
@@ -106,10 +107,15 @@ def predicted_metric(metric, pred, site):
 def search(sc, design, duration=None, progress=None):
     """[Ranked] of every candidate of the design's families, best predicted first (ties
     in the order of the families and parameters)."""
+    from ..exceptions import ScenarioError
     site = site_of(sc)
     out = []
     for fam in design.families:
-        for cand in candidates(fam, design.table):
+        for cand in candidates(fam, design.table, min_ramp=MIN_RAMP_SAMPLES / sc.imu_rate):
+            try:        # a candidate the budget's scenario cannot run is no candidate
+                sweep_scenario(sc, cand, 1)
+            except ScenarioError:
+                continue
             pred = predict(sc, cand.config, duration)
             v, s = predicted_metric(design.metric, pred, site)
             out.append(Ranked(cand, v, s, pred))
