@@ -9,11 +9,13 @@ the four budgets ``scenarios/design-*.yaml``,
   95 % interval (winner's lower bound <= the preset's mean);
 * each finalist's predicted metric against its Monte Carlo metric (within 20 %, or the
   designer's note saying why not);
+* with ``--speed``, the time of the search of each family alone (in-process);
 * the time of a design of ``--time-budget`` with 5 finalists x 50 runs on 2 local
   processes and on a Dask cluster of 2 local workers, and whether the two results are
   the same bit for bit (``--timing``).
 
     python -m tools.design_checks [--runs 10] [--finalists 3] [--budgets NAME ...] [--timing]
+                                  [--speed]
 
 Prints the figures and writes them to results/design_checks.txt. Run from the repository
 root with NUMBA_CACHE_DIR set (the runs share the numba cache).
@@ -125,6 +127,24 @@ def timing(name, tmp):
     say(f"  same --json: {t1 == t2}; same runs bit for bit: {same}")
 
 
+def speed(name):
+    """The deterministic-and-stochastic search of each family of a budget, in-process."""
+    import dataclasses
+    from rins.config import load_scenario
+    from rins.config.design import read_design
+    from rins.design.search import search
+    budget = ROOT / f"scenarios/design-{name}.yaml"
+    sc = load_scenario(budget)
+    design = read_design(yaml.safe_load(budget.read_text()))
+    say(f"== search speed: {budget.name} (24 h), each family alone, in this process")
+    search(sc, dataclasses.replace(design, families=(design.families[0],)))   # imports, caches
+    for fam in design.families:
+        t0 = time.monotonic()
+        ranked = search(sc, dataclasses.replace(design, families=(fam,)))
+        say(f"  {fam:<16} {len(ranked):>3} candidates in {time.monotonic() - t0:.1f} s "
+            f"(best predicted: {ranked[0].candidate.label}, {ranked[0].predicted:.4g} m)")
+
+
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--runs", type=int, default=10)
@@ -132,15 +152,20 @@ def main():
     p.add_argument("--budgets", nargs="*", default=list(BUDGETS))
     p.add_argument("--timing", action="store_true")
     p.add_argument("--time-budget", default="bias-instability")
+    p.add_argument("--speed", action="store_true", help="the search of each family, timed")
     a = p.parse_args()
     say(f"load average at start: {os.getloadavg()[0]:.2f} ({os.cpu_count()} cores)")
+    if a.speed:
+        for name in ("bias-instability", "dual-axis"):
+            speed(name)
     with tempfile.TemporaryDirectory() as tmp:
         for name in a.budgets:
             check_budget(name, a.runs, a.finalists, tmp)
         if a.timing:
             timing(a.time_budget, tmp)
     (ROOT / "results").mkdir(exist_ok=True)
-    (ROOT / "results" / "design_checks.txt").write_text("\n".join(LINES) + "\n")
+    name = "design_checks.txt" if a.budgets else "design_checks_speed.txt"
+    (ROOT / "results" / name).write_text("\n".join(LINES) + "\n")
 
 
 if __name__ == "__main__":

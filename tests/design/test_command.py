@@ -129,3 +129,27 @@ def test_report_says_the_axis_bias_stays(tmp_path, capsys):
     text_out = capsys.readouterr().out
     assert "no single-axis scheme removes it" in text_out
     assert "turntable:\n  scheme:" in text_out
+
+
+def test_confirmation_resumes_from_its_journal(tmp_path, monkeypatch):
+    """A confirmation whose runs are all in the journal computes none of them again and
+    gives the same metrics."""
+    import yaml
+    from rins.config import load_scenario
+    from rins.config.design import read_design
+    from rins.design import search as s
+    from rins.sweep import runner
+    budget = write(tmp_path, BUDGET.replace("confirm: {runs: 3}", "confirm: {runs: 2}"))
+    sc = load_scenario(budget)
+    design = read_design(yaml.safe_load(budget.read_text()))
+    finals = s.finalists(s.search(sc, design), 1)
+    first = s.confirm(sc, design, finals, journal_folder=tmp_path / "j")[0].monte_carlo
+    computed = []
+    real = runner.execute
+
+    def counting(scf, runs, *a, **k):
+        computed.extend(runs)
+        return real(scf, runs, *a, **k)
+    monkeypatch.setattr(runner, "execute", counting)
+    again = s.confirm(sc, design, finals, journal_folder=tmp_path / "j")[0].monte_carlo
+    assert computed == [] and again == first
