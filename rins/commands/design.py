@@ -121,7 +121,8 @@ def main(args):
 def _run(args, sc, design, text, out, figure, missing, workers, client):
     import shutil
     from ..design import output
-    from ..design.search import confirm, describe, finalists, search, turntable_block
+    from ..design.search import axis_bias_line, confirm, describe, finalists, search, \
+        turntable_block
     from ..sweep.runner import WorkerLost
     from .interrupts import Interrupted
     from tqdm import tqdm
@@ -171,9 +172,9 @@ def _run(args, sc, design, text, out, figure, missing, workers, client):
         return base.EXIT_OK
     if not args.quiet:
         print(output.format_table(design, finals))
-        if design.table.axes == 1:
-            print("a single-axis table leaves the bias along its axis unmodulated: no "
-                  "single-axis scheme removes it")
+        line = axis_bias_line(sc, design.table)
+        if line:
+            print(line)
         print("winner, ready to paste into a scenario:")
         print(output.winner_block(block_of(finals[0].candidate)))
         print(f"wrote {out} and {figure}")

@@ -201,8 +201,26 @@ def describe(sc, design, r, duration=None):
     if parts:
         total = math.sqrt(sum(c * c for c, _ in parts)) or 1.0
         c, text = max(parts, key=lambda p: p[0])
-        r.dominant = f"{text} [{100 * c * c / total ** 2:.3g} % of the budget's square]"
+        r.dominant = f"{text} [{100 * c * c / total ** 2:.3g} % of the sum of the terms' squares]"
     return r
+
+
+def axis_bias_line(sc, table):
+    """The report's line on the biases along a single table axis ('' when none)."""
+    if table.axes != 1:
+        return ""
+    axis = "xyz".index(sc.turntable.axis)
+    parts = []
+    b = float(sc.imu.gyro.bias[axis])
+    if b:
+        parts.append(f"the {sc.turntable.axis} gyro bias ({b * RAD_S_DEG_H:.3g} deg/h)")
+    b = float(sc.imu.accel.bias[axis])
+    if b:
+        parts.append(f"the {sc.turntable.axis} accelerometer bias ({b / G0 * 1e6:.3g} ug)")
+    if not parts:
+        return ""
+    return (f"a single-axis table leaves {' and '.join(parts)} along its axis unmodulated: "
+            "no single-axis scheme removes it")
 
 
 def budget_is_empty(sc):
@@ -244,7 +262,7 @@ def sweep_scenario(sc, cand, runs):
 def monte_carlo_metric(metric, rows, sc):
     """(value, (lo, hi)) of ``metric`` over the successful runs' rows, SI: the mean with
     its 95 % Student-t interval, or for cep50 the median with its binomial
-    order-statistic interval (at least 95 %)."""
+    order-statistic interval (at least 95 %); the interval's lower end at least 0."""
     from scipy import stats
     site = site_of(sc)
     ok = [r for r in rows if r is not None and np.isfinite(r["final_horizontal"])]
@@ -270,7 +288,7 @@ def monte_carlo_metric(metric, rows, sc):
     if n < 2:
         return mean, (mean, mean)
     half = float(stats.t.ppf(0.975, n - 1) * v.std(ddof=1) / math.sqrt(n))
-    return mean, (mean - half, mean + half)
+    return mean, (max(mean - half, 0.0), mean + half)      # the metrics are >= 0
 
 
 def confirm(sc, design, finals, journal_folder=None, workers=1, scheduler=None,
