@@ -18,7 +18,7 @@ output: {rate: 1 Hz}
 seed: 26
 design:
   table: {axes: 1, max_rate: 20 deg/s, max_accel: 20 deg/s^2, min_dwell: 5 s}
-  families: [continuous, reversing, four_position, eight_position]
+  families: [none, continuous, reversing, four_position, eight_position]
   metric: final_horizontal
   confirm: {runs: 50}
   finalists: 5

@@ -15,7 +15,7 @@ the four budgets ``scenarios/design-*.yaml``,
   the same bit for bit (``--timing``).
 
     python -m tools.design_checks [--runs 10] [--finalists 3] [--budgets NAME ...] [--timing]
-                                  [--speed]
+                                  [--timing-runs 50] [--dask-runs 50] [--speed]
 
 Prints the figures and writes them to results/design_checks.txt. Run from the repository
 root with NUMBA_CACHE_DIR set (the runs share the numba cache).
@@ -107,24 +107,30 @@ def check_budget(name, runs, finalists, tmp):
     return obj
 
 
-def timing(name, tmp):
-    """The 5 x 50 design on 2 local processes and on a 2-worker local Dask cluster."""
+def timing(name, tmp, runs, dask_runs):
+    """The 5 x ``runs`` design on 2 local processes; the 5 x ``dask_runs`` design on 2
+    local processes and on a 2-worker local Dask cluster, compared bit for bit."""
     budget = f"scenarios/design-{name}.yaml"
-    say(f"== timing: {budget}, 5 finalists x 50 runs of 24 h")
-    t1, s1 = rins("design", budget, "-o", Path(tmp) / "t-local.h5", "--force", "--json",
-                  "--workers", "2")
+    say(f"== timing: {budget}, 5 finalists x {runs} runs of 24 h, 2 local processes")
+    _, s1 = rins("design", budget, "-o", Path(tmp) / "t-local.h5", "--force", "--json",
+                 "--workers", "2", "--set", f"design.confirm.runs={runs}")
+    say(f"  2 local processes: {s1:.0f} s (load average now {os.getloadavg()[0]:.1f})")
+    say(f"== the same design with {dask_runs} runs per finalist: local and on Dask")
+    t1, s1 = rins("design", budget, "-o", Path(tmp) / "t-local2.h5", "--force", "--json",
+                  "--workers", "2", "--set", f"design.confirm.runs={dask_runs}")
     say(f"  2 local processes: {s1:.0f} s")
     from dask.distributed import LocalCluster
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                       dashboard_address=None) as cluster:
         t2, s2 = rins("design", budget, "-o", Path(tmp) / "t-dask.h5", "--force", "--json",
-                      "--scheduler", cluster.scheduler_address)
-    say(f"  Dask, 2 local workers: {s2:.0f} s")
-    with h5py.File(Path(tmp) / "t-local.h5") as a, h5py.File(Path(tmp) / "t-dask.h5") as b:
+                      "--scheduler", cluster.scheduler_address, "--set",
+                      f"design.confirm.runs={dask_runs}")
+    say(f"  Dask, 2 local workers: {s2:.0f} s (load average now {os.getloadavg()[0]:.1f})")
+    with h5py.File(Path(tmp) / "t-local2.h5") as a, h5py.File(Path(tmp) / "t-dask.h5") as b:
         same = all(np.array_equal(a[f"finalists/runs/{i}/final_horizontal"][()],
                                   b[f"finalists/runs/{i}/final_horizontal"][()])
                    for i in range(len(a["finalists/label"])))
-    say(f"  same --json: {t1 == t2}; same runs bit for bit: {same}")
+    say(f"  the same --json: {t1 == t2}; the same runs bit for bit: {same}")
 
 
 def speed(name):
@@ -151,6 +157,8 @@ def main():
     p.add_argument("--finalists", type=int, default=3)
     p.add_argument("--budgets", nargs="*", default=list(BUDGETS))
     p.add_argument("--timing", action="store_true")
+    p.add_argument("--timing-runs", type=int, default=50)
+    p.add_argument("--dask-runs", type=int, default=50)
     p.add_argument("--time-budget", default="bias-instability")
     p.add_argument("--speed", action="store_true", help="the search of each family, timed")
     a = p.parse_args()
@@ -162,9 +170,10 @@ def main():
         for name in a.budgets:
             check_budget(name, a.runs, a.finalists, tmp)
         if a.timing:
-            timing(a.time_budget, tmp)
+            timing(a.time_budget, tmp, a.timing_runs, a.dask_runs)
     (ROOT / "results").mkdir(exist_ok=True)
-    name = "design_checks.txt" if a.budgets else "design_checks_speed.txt"
+    name = "design_checks.txt" if a.budgets else \
+        "design_checks_timing.txt" if a.timing else "design_checks_speed.txt"
     (ROOT / "results" / name).write_text("\n".join(LINES) + "\n")
 
 

@@ -94,8 +94,8 @@ def read_design(raw):
 
     families = block.get("families")
     if families is None:
-        families = [f for f in FAMILIES if f != "none" and
-                    (axes == 2 or f not in DUAL_AXIS_FAMILIES)]
+        # the table at rest among them: a budget can be one that rotation makes worse
+        families = [f for f in FAMILIES if axes == 2 or f not in DUAL_AXIS_FAMILIES]
     if not isinstance(families, list) or not families:
         raise ScenarioError("design.families", families, f"a non-empty list of families "
                                                          f"from: {', '.join(FAMILIES)}")
