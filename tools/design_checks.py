@@ -107,24 +107,27 @@ def check_budget(name, runs, finalists, tmp):
     return obj
 
 
+FOUR = "design.families=[continuous, reversing, four_position, eight_position]"
+
+
 def timing(name, tmp, runs, dask_runs):
     """The 5 x ``runs`` design on 2 local processes; the 5 x ``dask_runs`` design on 2
     local processes and on a 2-worker local Dask cluster, compared bit for bit."""
     budget = f"scenarios/design-{name}.yaml"
-    say(f"== timing: {budget}, 5 finalists x {runs} runs of 24 h, 2 local processes")
+    say(f"== timing: {budget}, 4 families, 5 finalists x {runs} runs of 24 h, 2 local processes")
     _, s1 = rins("design", budget, "-o", Path(tmp) / "t-local.h5", "--force", "--json",
-                 "--workers", "2", "--set", f"design.confirm.runs={runs}")
+                 "--workers", "2", "--set", f"design.confirm.runs={runs}", "--set", FOUR)
     say(f"  2 local processes: {s1:.0f} s (load average now {os.getloadavg()[0]:.1f})")
     say(f"== the same design with {dask_runs} runs per finalist: local and on Dask")
     t1, s1 = rins("design", budget, "-o", Path(tmp) / "t-local2.h5", "--force", "--json",
-                  "--workers", "2", "--set", f"design.confirm.runs={dask_runs}")
+                  "--workers", "2", "--set", f"design.confirm.runs={dask_runs}", "--set", FOUR)
     say(f"  2 local processes: {s1:.0f} s")
     from dask.distributed import LocalCluster
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                       dashboard_address=None) as cluster:
         t2, s2 = rins("design", budget, "-o", Path(tmp) / "t-dask.h5", "--force", "--json",
                       "--scheduler", cluster.scheduler_address, "--set",
-                      f"design.confirm.runs={dask_runs}")
+                      f"design.confirm.runs={dask_runs}", "--set", FOUR)
     say(f"  Dask, 2 local workers: {s2:.0f} s (load average now {os.getloadavg()[0]:.1f})")
     with h5py.File(Path(tmp) / "t-local2.h5") as a, h5py.File(Path(tmp) / "t-dask.h5") as b:
         same = all(np.array_equal(a[f"finalists/runs/{i}/final_horizontal"][()],
