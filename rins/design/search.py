@@ -158,9 +158,12 @@ def _fate(term, pred, k, cand, unrot, axes):
     if term.sensor == "gyro":
         left = float(np.linalg.norm(d)) * RAD_S_DEG_H
         was = float(np.linalg.norm(unrot.drift[k])) * RAD_S_DEG_H
+        if was > 0 and left < 1e-6 * was:
+            return (f"{term.name}: averaged out over each {pred.period:.4g} s period (of "
+                    f"{was:.3g} deg/h at rest); its swing within the period remains")
         text = f"{term.name}: {left:.3g} deg/h left in n"
         if term.kind in ("scale_factor", "asymmetry", "misalignment") and \
-                abs(pred.per_period[k]) > 0:
+                abs(pred.per_period[k]) * RAD_ARCSEC > 1e-6:
             per = abs(pred.per_period[k]) * RAD_ARCSEC
             if cand.family == "reversing" and term.kind == "asymmetry":
                 text += f" ({per / 2:.3g} arcsec per reversal)"
@@ -174,6 +177,9 @@ def _fate(term, pred, k, cand, unrot, axes):
         return text
     left = float(np.linalg.norm(d[:2])) / G0 * 1e6
     was = float(np.linalg.norm(unrot.drift[k][:2])) / G0 * 1e6
+    if was > 0 and left < 1e-6 * was:
+        return (f"{term.name}: averaged out over each {pred.period:.4g} s period (of "
+                f"{was:.3g} ug at rest)")
     text = f"{term.name}: {left:.3g} ug left in the horizontal"
     if term.kind == "bias" and term.axis == 2 and axes == 1 and was == 0 and left == 0:
         text += " (parallel to the table axis: it only enters the vertical channel)"
