@@ -321,8 +321,9 @@ def van_loan_series(A, Q, h, scale, tol=0.25):
 
 
 def _covariance_map(site, C_mid, hs, parts, omega_ie=OMEGA_IE):
-    """(Phi_P, Qd_P, P0, n) of one period for the stochastic model ``parts`` with the bias
-    states in s and C_s^n held at each step's midpoint (None when the parts are empty)."""
+    """(Phi_P, Qd_P, P0, scale) of one period for the stochastic model ``parts`` with the
+    bias states in s and C_s^n held at each step's midpoint, in the scaled states of
+    ``rins.theory.stochastic`` (x = scale * x~); None when the parts are empty."""
     gyro, accel, wg, wa = parts
     blocks = _st._layout(gyro, accel)
     if not blocks and not (np.any(wg) or np.any(wa)):
@@ -360,8 +361,8 @@ class Prediction:
     and the end, ``boundary_P`` (m+1, 7, 7) the stochastic covariance there, ``P`` (7, 7)
     at the end, ``sources`` {name: (7, 7) at the end} (with ``per_source``), ``drift``
     (K, 3) each term's period-averaged eps^n [rad/s] (gyro) or nabla^n [m/s^2] (accel),
-    ``per_period`` (K,) each gyro rate term's angle per period about the table's axis [rad],
-    ``unrotated`` (K, 3) the same drift on a table at rest, ``period`` [s]."""
+    ``per_period`` (K,) each gyro term's angle per period about the table's outer axis
+    [rad], ``period`` [s]."""
     terms: list
     final: np.ndarray
     boundary_mean: np.ndarray
