@@ -150,10 +150,13 @@ def _contribution(metric, site, vec_or_cov, deterministic):
     return math.sqrt(max(float(np.trace(J @ vec_or_cov @ J.T)), 0.0))
 
 
-def _fate(term, pred, k, cand, unrot, axes):
-    """One line: what the candidate leaves of error term ``term`` to first order."""
+def _fate(term, pred, k, cand, unrot, axes, axis=2):
+    """One line: what the candidate leaves of error term ``term`` to first order
+    (``axis``: the index of the table's outer axis in s)."""
     if term.kind == "initial":
         return "initial navigation errors: not modulated by any scheme"
+    if cand.family == "none":
+        return f"{term.name}: not modulated (the table at rest)"
     d = pred.drift[k]
     if term.sensor == "gyro":
         left = float(np.linalg.norm(d)) * RAD_S_DEG_H
@@ -169,7 +172,7 @@ def _fate(term, pred, k, cand, unrot, axes):
                 text += f" ({per / 2:.3g} arcsec per reversal)"
             elif math.isfinite(pred.period):
                 text += f" ({per:.3g} arcsec per {pred.period:.4g} s period)"
-        elif term.kind == "bias" and was > 0 and left > 0.99 * was and axes == 1:
+        elif term.kind == "bias" and term.axis == axis and axes == 1:
             text += " (not modulated: parallel to the single table axis; no single-axis " \
                     "scheme removes it)"
         elif was > 0:
@@ -181,7 +184,7 @@ def _fate(term, pred, k, cand, unrot, axes):
         return (f"{term.name}: averaged out over each {pred.period:.4g} s period (of "
                 f"{was:.3g} ug at rest)")
     text = f"{term.name}: {left:.3g} ug left in the horizontal"
-    if term.kind == "bias" and term.axis == 2 and axes == 1 and was == 0 and left == 0:
+    if term.kind == "bias" and term.axis == axis and axes == 1:
         text += " (parallel to the table axis: it only enters the vertical channel)"
     elif was > 0:
         text += f" ({100 * left / was:.3g} % of it on a table at rest)"
@@ -195,7 +198,8 @@ def describe(sc, design, r, duration=None):
     pred = predict(sc, r.candidate.config, duration, per_source=True,
                    terms=r.prediction.terms)
     unrot = predict(sc, {"scheme": "none"}, duration, terms=r.prediction.terms)
-    fates = [_fate(t, pred, k, r.candidate, unrot, design.table.axes)
+    fates = [_fate(t, pred, k, r.candidate, unrot, design.table.axes,
+                   "xyz".index(sc.turntable.axis))
              for k, t in enumerate(pred.terms)]
     parts = [(_contribution(design.metric, site, pred.final[k], True), fates[k])
              for k in range(len(pred.terms))]
