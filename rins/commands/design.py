@@ -128,7 +128,7 @@ def _run(args, sc, design, text, out, figure, missing, workers, client):
     from tqdm import tqdm
     quiet = args.quiet or args.json
     ranked = search(sc, design)
-    finals = finalists(ranked, design.finalists)
+    finals = finalists(ranked, design.finalists, sc)
     if not quiet:
         print(f"{len(ranked)} candidates in {len(design.families)} families predicted; "
               f"{len(finals)} finalists x {design.runs} runs to confirm "

@@ -4,7 +4,7 @@ confirm the finalists by Monte Carlo through the sweep machinery (docs/design.md
 * ``search(sc, design)``: every candidate of every family (``rins.design.families``)
   predicted by ``rins.design.budget.predict`` and its metric (``predicted_metric``),
   sorted best first;
-* ``finalists(ranked, n)``: the best candidate of each family, best first, then the next
+* ``finalists(ranked, n, sc)``: the best candidate of each family, best first, then the next
   best of any family, up to n;
 * ``describe(sc, design, cand, pred)``: each error term's fate under the candidate, the
   term that dominates it, in words;
@@ -107,15 +107,10 @@ def predicted_metric(metric, pred, site):
 def search(sc, design, duration=None, progress=None):
     """[Ranked] of every candidate of the design's families, best predicted first (ties
     in the order of the families and parameters)."""
-    from ..exceptions import ScenarioError
     site = site_of(sc)
     out = []
     for fam in design.families:
         for cand in candidates(fam, design.table, min_ramp=MIN_RAMP_SAMPLES / sc.imu_rate):
-            try:        # a candidate the budget's scenario cannot run is no candidate
-                sweep_scenario(sc, cand, 1)
-            except ScenarioError:
-                continue
             pred = predict(sc, cand.config, duration)
             v, s = predicted_metric(design.metric, pred, site)
             out.append(Ranked(cand, v, s, pred))
@@ -125,15 +120,32 @@ def search(sc, design, duration=None, progress=None):
     return [out[i] for i in order]
 
 
-def finalists(ranked, n):
-    """The best of each family (best first), then the next best of any family, up to n."""
+def finalists(ranked, n, sc=None):
+    """The best of each family (best first), then the next best of any family, up to n;
+    with the budget ``sc``, only candidates its scenario can run (the check of every
+    scenario value, made on the finalists only: parsing is half a prediction's time)."""
+    from ..exceptions import ScenarioError
+
+    def runnable(r):
+        if sc is None:
+            return True
+        try:
+            sweep_scenario(sc, r.candidate, 1)
+            return True
+        except ScenarioError:
+            return False
     best, seen = [], set()
     for r in ranked:
-        if r.candidate.family not in seen:
+        if r.candidate.family not in seen and runnable(r):
             seen.add(r.candidate.family)
             best.append(r)
-    rest = [r for r in ranked if r not in best]
-    return (best + rest)[:n]
+    out = sorted(best, key=lambda r: r.predicted)[:n]
+    for r in ranked:
+        if len(out) >= n:
+            break
+        if r not in best and runnable(r):
+            out.append(r)
+    return out
 
 
 def _contribution(metric, site, vec_or_cov, deterministic):
