@@ -389,8 +389,10 @@ def test_exact_scenarios():
 def test_schema_covers_the_documented_top_level_keys():
     assert list(SCHEMA) == ["name", "duration", "imu_rate", "earth", "site", "attitude",
                             "turntable", "trajectory", "imu", "navigation", "output", "seed",
-                            "aiding", "sweep"]
-    assert [f.name for f in dataclasses.fields(Scenario)][:14] == list(SCHEMA)
+                            "aiding", "sweep", "design"]
+    # the design block is read by rins design from the budget file (rins.config.design),
+    # not carried by the Scenario
+    assert [f.name for f in dataclasses.fields(Scenario)][:14] == list(SCHEMA)[:14]
 
 
 def test_turntable_schemes_and_mechanism_keys():
