@@ -187,3 +187,20 @@ def test_rotation_reduces_bias_instability_once_omega_T_exceeds_one():
     fast = math.sqrt(budget.predict(sc, {"scheme": "continuous", "rate": 30 / 300}).P[2, 2])
     assert slow > 0.8 * s0
     assert fast < 0.3 * s0
+
+
+def test_report_names_the_asymmetry_per_reversal():
+    """The fate of a z asymmetry on a reversing table, in the report's words: A/2 x the
+    swing per reversal (10 ppm x 360 deg / 2 = 6.48 arcsec)."""
+    from rins.config.design import read_design
+    from rins.design.families import Candidate
+    from rins.design.search import Ranked, describe
+    sc = scenario(gasym="[0 ppm, 0 ppm, 10 ppm]", arw="0.001 deg/sqrt(h)")
+    design = read_design({"design": {"table": {"axes": 1}}})
+    cand = Candidate("reversing", "reversing", {}, REV)
+    r = describe(sc, design, Ranked(cand, 0.0, 0.0, budget.predict(sc, REV)))
+    line = next(f for f in r.fates if "asymmetry" in f)
+    assert "arcsec per reversal" in line
+    value = float(line.split("(")[1].split(" arcsec")[0])
+    assert value == pytest.approx(6.48 + 5e-6 * 7.292115e-5 * 0.5 * 10 / 2 * 206264.8, rel=2e-3)
+    assert "z gyro scale-factor asymmetry" in r.dominant
