@@ -31,6 +31,8 @@ COMMANDS = {
     "export": "a dataset's groups as CSV files (bracketed-unit or gnss-ins-sim layout)",
     "calibrate": "the IMU's deterministic errors from a calibration run on the table "
                  "into CAL.yaml (docs/calibration.md)",
+    "design": "the rotation scheme for an IMU error budget: search, rank, Monte Carlo "
+              "confirmation (docs/design.md)",
 }
 
 
