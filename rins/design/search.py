@@ -176,6 +176,11 @@ def _fate(term, pred, k, cand, unrot, axes, axis=2):
         if was > 0 and left < 1e-6 * was:
             return (f"{term.name}: averaged out over each {pred.period:.4g} s period (of "
                     f"{was:.3g} deg/h at rest); its swing within the period remains")
+        if left < 1e-9:
+            # a rate-dependent term (misalignment x table rate) that leaves no drift: what
+            # it costs is the attitude error it makes during the moves
+            return (f"{term.name}: no drift left over each {pred.period:.4g} s period; "
+                    "its swing within the period (during the moves) remains")
         text = f"{term.name}: {left:.3g} deg/h left in n"
         if term.kind in ("scale_factor", "asymmetry", "misalignment") and \
                 abs(pred.per_period[k]) * RAD_ARCSEC > 1e-6:
@@ -195,6 +200,9 @@ def _fate(term, pred, k, cand, unrot, axes, axis=2):
     if was > 0 and left < 1e-6 * was:
         return (f"{term.name}: averaged out over each {pred.period:.4g} s period (of "
                 f"{was:.3g} ug at rest)")
+    if left < 1e-9:
+        return (f"{term.name}: no horizontal error left over each {pred.period:.4g} s "
+                "period; its swing within the period remains")
     text = f"{term.name}: {left:.3g} ug left in the horizontal"
     if term.kind == "bias" and term.axis == axis and axes == 1:
         text += " (parallel to the table axis: it only enters the vertical channel)"
