@@ -251,6 +251,20 @@ def remove_folders(missing):
 NOTE_SECONDS = 600
 
 
+def workers_error(args):
+    """The one line for ``--workers`` / ``--scheduler`` out of range or given together
+    (the commands that run many runs: sweep, design), or None."""
+    if args.workers is not None and args.scheduler is not None:
+        return ("--workers and --scheduler: give one (the scheduler's cluster has its own "
+                "workers)")
+    cores = os.cpu_count() or 1
+    if args.workers is not None and not 1 <= args.workers <= cores:
+        # more processes than cores only add memory (each holds a run): for more, a cluster
+        return (f"--workers: got {args.workers}, expected a number of processes from 1 to "
+                f"{cores} (this machine's cores; more: --scheduler)")
+    return None
+
+
 def add_budget_args(p):
     """``--max-memory``, ``--max-disk`` and ``--max-time``: the limits ``check_budget``
     holds the command's estimate to."""

@@ -79,13 +79,9 @@ def _check(sc, design):
 
 def main(args):
     from ..sweep.runner import connect
-    if args.workers is not None and args.scheduler is not None:
-        return base.fail("--workers and --scheduler: give one (the scheduler's cluster has its "
-                         "own workers)")
-    cores = os.cpu_count() or 1
-    if args.workers is not None and not 1 <= args.workers <= cores:
-        return base.fail(f"--workers: got {args.workers}, expected a number of processes from "
-                         f"1 to {cores} (this machine's cores; more: --scheduler)")
+    message = base.workers_error(args)
+    if message:
+        return base.fail(message)
     sc, design, text = _design(args)
     empty = _check(sc, design)
     default = None if args.output is not None else \
@@ -99,7 +95,7 @@ def main(args):
     from .resources import estimate_sweep
     first = next(c for f in design.families for c in candidates(f, design.table, MIN_RAMP_SAMPLES / sc.imu_rate))
     n = design.finalists * design.runs
-    workers = 1 if args.scheduler else min(args.workers or cores, n)
+    workers = 1 if args.scheduler else min(args.workers or os.cpu_count() or 1, n)
     base.check_budget(estimate_sweep(sweep_scenario(sc, first, n), n, False, workers), out,
                       args, "fewer finalists or runs, or a shorter duration")
     client = None

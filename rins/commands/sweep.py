@@ -59,14 +59,9 @@ def main(args):
     if is_sweep_file(args.scenario):
         return base.fail(f"'{args.scenario}' is a SWEEP.h5, not a scenario: add --summary to "
                          "print its statistics")
-    if args.workers is not None and args.scheduler is not None:
-        return base.fail("--workers and --scheduler: give one (the scheduler's cluster has its "
-                         "own workers)")
-    cores = os.cpu_count() or 1
-    if args.workers is not None and not 1 <= args.workers <= cores:
-        # more processes than cores only add memory (each holds a run): for more, a cluster
-        return base.fail(f"--workers: got {args.workers}, expected a number of processes from "
-                         f"1 to {cores} (this machine's cores; more: --scheduler)")
+    message = base.workers_error(args)
+    if message:
+        return base.fail(message)
     if args.summary:
         return base.fail(f"--summary: got '{args.scenario}', which is not a SWEEP.h5; the "
                          "summary is of a finished sweep (without --summary: run it)")

@@ -298,13 +298,7 @@ def van_loan_series(A, Q, h, scale, tol=0.25):
     has a small norm, so the series is exact to rounding and about 20 times faster than
     scipy's Pade expm at these sizes (tests/design/test_budget.py compares the two)."""
     n = A.shape[0]
-    As = A * (1.0 / scale)[:, None] * scale[None, :]
-    Qs = Q / np.outer(scale, scale)
-    M = np.zeros((2 * n, 2 * n))
-    M[:n, :n] = -As
-    M[:n, n:] = Qs
-    M[n:, n:] = As.T
-    M *= h
+    M = _st.van_loan_block(A, Q, h, scale)
     norm = float(np.abs(M).sum(axis=1).max())
     sq = max(0, math.ceil(math.log2(norm / tol))) if norm > tol else 0
     M /= 2.0 ** sq
@@ -315,9 +309,7 @@ def van_loan_series(A, Q, h, scale, tol=0.25):
         E += term
     for _ in range(sq):
         E = E @ E
-    Phi = E[n:, n:].T
-    Qd = Phi @ E[:n, n:]
-    return Phi, 0.5 * (Qd + Qd.T)
+    return _st.van_loan_result(E)
 
 
 def _covariance_map(site, C_mid, hs, parts, omega_ie=OMEGA_IE):

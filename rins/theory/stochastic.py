@@ -70,8 +70,9 @@ def _system(lat, R, g, C_in, omega_rot, blocks, white_g, white_a, omega_ie):
     return A, Q, P0
 
 
-def _van_loan(A, Q, h, scale):
-    """(Phi, Qd) of x' = A x + w, E[w w] = Q, over h, in scaled states x = scale * x~."""
+def van_loan_block(A, Q, h, scale):
+    """Van Loan's matrix [[-A, Q], [0, A^T]] h (2n, 2n) of x' = A x + w, E[w w] = Q, over
+    h, in scaled states x = scale * x~; its exponential E gives ``van_loan_result``."""
     n = A.shape[0]
     As = A * (1.0 / scale)[:, None] * scale[None, :]
     Qs = Q / np.outer(scale, scale)
@@ -79,10 +80,21 @@ def _van_loan(A, Q, h, scale):
     M[:n, :n] = -As
     M[:n, n:] = Qs
     M[n:, n:] = As.T
-    E = expm(M * h)
+    M *= h
+    return M
+
+
+def van_loan_result(E):
+    """(Phi, Qd) from the exponential E of ``van_loan_block``."""
+    n = E.shape[0] // 2
     Phi = E[n:, n:].T
     Qd = Phi @ E[:n, n:]
     return Phi, 0.5 * (Qd + Qd.T)
+
+
+def _van_loan(A, Q, h, scale):
+    """(Phi, Qd) of x' = A x + w, E[w w] = Q, over h, in scaled states x = scale * x~."""
+    return van_loan_result(expm(van_loan_block(A, Q, h, scale)))
 
 
 def _scales(lat, R, g, blocks, n):

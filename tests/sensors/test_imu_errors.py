@@ -17,17 +17,8 @@ from rins.core import sensors as K
 from rins.sensors import SensorModel
 from rins.sensors.imu_errors import PIECE, ImuErrorTruth, attributes
 from rins.sensors.processes import gauss_markov_step, gm_components
+from tests.sensors.test_model import ALL, BASE     # the IMU with every error term
 
-BASE = "name: t\nduration: 1 h\n"
-ALL = {"gyro": {"arw": "0.26 deg/sqrt(h)", "bias_instability": "5.1 deg/h",
-                "bias_correlation_time": "50 s", "bias_random_walk": "2 deg/h/sqrt(h)",
-                "turn_on_bias": "10 deg/h", "quantization": "1e-7 rad",
-                "g_sensitivity": "30 deg/h/g", "scale_factor_asymmetry": "100 ppm",
-                "bias": "1 deg/h", "scale_factor": "10 ppm"},
-       "accel": {"vrw": "0.03 m/s/sqrt(h)", "bias_instability": "100 ug",
-                 "bias_model": "gauss_markov", "bias_random_walk": "10 ug/sqrt(h)",
-                 "turn_on_bias": "1 mg", "quantization": "1e-6 m/s",
-                 "scale_factor_asymmetry": "50 ppm"}}
 # the Markov terms alone (flicker gyros, Gauss-Markov accelerometers, random walks), a
 # constant and a turn-on bias, no white noise, no scale factor
 MARKOV = {"gyro": {"bias_instability": "5.1 deg/h", "bias_correlation_time": "50 s",
