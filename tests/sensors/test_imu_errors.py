@@ -17,7 +17,7 @@ from rins.core import sensors as K
 from rins.sensors import SensorModel
 from rins.sensors.imu_errors import PIECE, ImuErrorTruth, attributes
 from rins.sensors.processes import gauss_markov_step, gm_components
-from tests.sensors.test_model import ALL, BASE     # the IMU with every error term
+from tests.sensors.test_model import ALL, BASE, imu, increments   # every error term
 
 # the Markov terms alone (flicker gyros, Gauss-Markov accelerometers, random walks), a
 # constant and a turn-on bias, no white noise, no scale factor
@@ -27,18 +27,6 @@ MARKOV = {"gyro": {"bias_instability": "5.1 deg/h", "bias_correlation_time": "50
           "accel": {"bias_instability": "100 ug", "bias_model": "gauss_markov",
                     "bias_correlation_time": "20 s", "bias_random_walk": "10 ug/sqrt(h)",
                     "turn_on_bias": "1 mg", "bias": "50 ug"}}
-
-
-def imu(**blocks):
-    import yaml
-    return rins.parse_scenario(BASE + yaml.safe_dump({"imu": blocks})).imu
-
-
-def increments(n, seed=0):
-    rng = np.random.default_rng(seed)
-    th = 1e-4 * rng.standard_normal((n, 3)) + np.array([3e-7, 0.0, 4e-7])
-    dv = 1e-3 * rng.standard_normal((n, 3)) + np.array([0.0, 0.0, 0.098])
-    return th, dv
 
 
 def without_white(model):
