@@ -470,9 +470,14 @@ def test_rins_filter_takes_the_stored_filter_block_and_the_command_line_wins(tmp
                  "-q"]) == 0
     out = tmp_path / "est.h5"
     assert main(["filter", str(path), "-o", str(out), "-q"]) == 0
-    with h5py.File(out, "r") as f:
+    with h5py.File(out, "r") as f, h5py.File(path, "r") as src:
         assert "gyro_scale_factor" in f["estimate"] and "gyro_misalignment" not in f["estimate"]
         assert f.attrs["filter_aiding"] == "zupt"
+        # the input's true biases beside the estimates, the same rows
+        for k in ("gyro_bias", "accel_bias"):
+            np.testing.assert_array_equal(f[f"truth/imu_errors/{k}"][()],
+                                          src[f"truth/imu_errors/{k}"][()])
+            assert f[f"estimate/{k}"].shape == f[f"truth/imu_errors/{k}"].shape
     assert main(["filter", str(path), "-o", str(out), "-q", "--force", "--states",
                  "misalignment", "--aiding", "zupt,position"]) == 0
     with h5py.File(out, "r") as f:
